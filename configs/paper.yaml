@@ -142,6 +142,18 @@ devices:
   heading_coupler:
     height: 1.0                 # [assumption] coupler axis height (CRH-type 1000 mm)
     length: 1.9                 # [assumption] end plane to coupling face
+    pivot_setback: 0.5          # [assumption] pivot 0.5 m behind the end plane (no vendor figure; EN 16019 leaves
+                                #   it to the vehicle): the locked pair's bar is 2 (1.9 + 0.5) = 4.8 m and keeps
+                                #   2.0 m at the pair's full 2.81 m travel
+    swing: &swing               # [assumption] MODEL.md 6 coupler geometry (Zhou et al.; VSD 56(9) 2018: max-angle,
+                                #   plunger springs); no vendor figure found
+      vertical_limit: 0.1047    # 6 deg: ~ +/-60 mm suspension travel over a 2 m bar plus vertical curves
+      horizontal_limit: 0.2618  # 15 deg: a 25 m car on a 150 m curve turns its coupler ~5 deg, reverse curves ~10
+      stop_stiffness: 1.0e8     # stiff swing stops (N m/rad)
+      vertical_centring: 5.0e4  # support / plunger springs (N m/rad); far below the critical centring
+      horizontal_centring: 5.0e4 #   L (F - k_rel L) / 2 ~ 1e6 N m/rad at 1.5 MN: a compressed bar rotates to its stop
+      pivot_friction: 0.0       # no pivot friction torque
+      pivot_radius: 0.1
     buffer: {stiffness: 1.00e7, stroke: 0.10, unloading_ratio: 0.5}   # [paper T.2]; ratio [assumption]
     collapse_tube: {force: 1.50e6, stroke: 1.30}                      # [paper T.2]
     transition_stiffness: 1.0e8 # [assumption] buffer limit to tube force over 5 mm
@@ -152,6 +164,9 @@ devices:
   intermediate_coupler:
     height: 1.0                 # [assumption]
     length: 0.25                # [assumption] car ends 0.5 m apart
+    pivot_setback: 0.6          # [assumption] bar 2 (0.25 + 0.6) = 1.7 m keeps 1.09 m at the full 0.61 m travel
+                                #   (buffer 0.06, transition, tube 0.34, drop 0.2); a 0.5 m bar would degenerate
+    swing: *swing               # [assumption] as the heading coupler
     buffer: {stiffness: 1.33e7, stroke: 0.06, unloading_ratio: 0.5}   # [paper T.2]; ratio [assumption]
     collapse_tube: {force: 1.50e6, stroke: 0.34}                      # [paper T.2]
     transition_stiffness: 1.0e8 # [assumption]
@@ -161,20 +176,28 @@ devices:
     instability:                # [assumption] shape of Zhang et al. 2023 (paper Fig. 8 lost):
       residual_ratio: 0.3       #   force drops to 30 % of the overload force
       drop_stroke: 0.2          #   over 0.2 m
-      deflection_angle: 0.05    #   buckled axis 0.05 rad off the car axis
+      deflection_angle: 0.05    #   buckled force 0.05 rad off the bar axis (within the 15 deg swing limit)
+      buckling_side: misalignment   # towards the joint's actual kink; exactly aligned: seeded side
+      imperfection_seed: 0
   anti_climber:
     height: 1.1                 # [assumption]
     protrusion: 0.5             # [assumption] faces meet when both heading couplers are fully stroked
     steady_force: 1.00e6        # [paper T.2]
     stroke: 0.50                # [paper T.2]
     contact_stiffness: 5.00e7   # [paper T.2]
-    interlock_stiffness: 1.0e8  # [assumption]
-    interlock_release_force: 1.0e6   # [assumption]
+    interlock_stiffness: 1.0e9  # [assumption] steel teeth: 1 mm elastic slip at 1 MN
+    interlock_release_force: 1.0e6   # [assumption] tooth strength, of the order of the steady crush force
+    plate_height: 0.3           # [assumption] toothed plates 300 mm high: no load across a larger vertical offset
   stops:
     stiffness: 1.00e7           # [paper T.2]
     secondary_lateral_clearance: 0.04   # [assumption]
-    secondary_vertical_clearance: 0.06  # [assumption]
-    primary_vertical_clearance: 0.04    # [assumption]
+    secondary_vertical_clearance: 0.06  # [assumption] bump stop: air spring compressed 60 mm below its static height
+    secondary_vertical_extension_clearance: 0.06   # [assumption] lifting stop 60 mm above the static height
+                                        #   (the air spring itself pushes only: no tension beyond its static deflection)
+    primary_vertical_clearance: 0.04    # [assumption] primary bump stop
+    primary_vertical_extension_clearance: 0.03     # [assumption] axle-box lifting stop: the coil spring
+                                        #   (static deflection ~40 mm) would go slack at 40 mm; the stop picks the
+                                        #   wheelset up before that
 
 car_ends:
   youngs_modulus: 7.0e10        # [assumption] aluminium carbody

@@ -218,27 +218,48 @@ def test_anti_climber_eq22_and_cycle_area(dev, paper_config):
 def test_anti_climber_interlock(dev, paper_config):
     ac = paper_config.devices.anti_climber
     p, s = dev.anti_climber, md.new_anti_climber_state()
+    hold = 0.3 * ac.interlock_release_force / ac.interlock_stiffness  # a slip the teeth hold
     assert cd.anti_climber_interlock(p, s, 0.0, 0.01) == 0.0  # faces apart: no interlock
     assert cd.anti_climber_interlock(p, s, 5e5, 0.01) == 0.0  # engages at the current offset
-    assert cd.anti_climber_interlock(p, s, 5e5, 0.013) == pytest.approx(-ac.interlock_stiffness * 0.003)
-    assert cd.anti_climber_interlock_energy(p, s, 0.013) == pytest.approx(0.5 * ac.interlock_stiffness * 0.003**2)
+    assert cd.anti_climber_interlock(p, s, 5e5, 0.01 + hold) == pytest.approx(-ac.interlock_stiffness * hold)
+    assert cd.anti_climber_interlock_energy(p, s, 0.01 + hold) == pytest.approx(0.5 * ac.interlock_stiffness * hold**2)
     slip = 1.01 * ac.interlock_release_force / ac.interlock_stiffness
-    assert cd.anti_climber_interlock(p, s, 5e5, 0.01 + slip) == 0.0  # teeth let go
+    assert cd.anti_climber_interlock(p, s, 5e5, 0.01 + slip) == 0.0  # the teeth's strength is exceeded
     assert s[cd.AS_RELEASED] == 1.0
     assert cd.anti_climber_interlock(p, s, 5e5, 0.011) == 0.0  # for good
+
+
+def test_anti_climber_window_and_bottom(dev, paper_config):
+    ac = paper_config.devices.anti_climber
+    p = dev.anti_climber
+    assert cd.anti_climber_in_window(p, 0.999 * ac.plate_height)
+    assert cd.anti_climber_in_window(p, -0.999 * ac.plate_height)
+    assert not cd.anti_climber_in_window(p, ac.plate_height)  # plates no longer overlap: no load
+    assert not cd.anti_climber_in_window(p, -1.2 * ac.plate_height)
+    xb = cd.anti_climber_bottom(p)
+    assert xb == pytest.approx(p[cd.AP_DG] + ac.steady_force / ac.contact_stiffness + ac.stroke)
+    s = md.new_anti_climber_state()
+    assert cd.anti_climber_force(p, s, xb - 1e-9) == pytest.approx(ac.steady_force)  # end of the plateau
 
 
 def test_stops_eq23(dev, paper_config):
     st = paper_config.devices.stops
     k, dl = st.stiffness, st.secondary_lateral_clearance
     xs = np.linspace(-3 * dl, 3 * dl, 601)
-    for x in xs:
+    for x in xs:  # one clearance both ways: the paper's Eq. 23
         ref = 0.0 if abs(x) < dl else k * (abs(x) - dl) * np.sign(x)
-        assert cd.stop_force(k, dl, x) == ref
-        assert cd.stop_force(k, dl, -x) == -cd.stop_force(k, dl, x)
-    assert cd.stop_force(k, dl, 0.999999 * dl) == 0.0
-    assert cd.stop_force(k, dl, dl + 1e-3) == pytest.approx(k * 1e-3, rel=1e-9)
-    assert cd.stop_energy(k, dl, dl + 0.01) == pytest.approx(0.5 * k * 1e-4)
+        assert cd.stop_force(k, dl, dl, x) == pytest.approx(ref, abs=1e-6)
+        assert cd.stop_force(k, dl, dl, -x) == -cd.stop_force(k, dl, dl, x)
+    assert cd.stop_force(k, dl, dl, 0.999999 * dl) == 0.0
+    assert cd.stop_force(k, dl, dl, dl + 1e-3) == pytest.approx(k * 1e-3, rel=1e-9)
+    assert cd.stop_energy(k, dl, dl, dl + 0.01) == pytest.approx(0.5 * k * 1e-4)
+    # bump stop and lifting stop with their own clearances
+    dc, de = st.secondary_vertical_clearance, 0.5 * st.secondary_vertical_clearance
+    assert cd.stop_force(k, dc, de, 0.9 * dc) == 0.0
+    assert cd.stop_force(k, dc, de, -0.9 * de) == 0.0
+    assert cd.stop_force(k, dc, de, dc + 0.01) == pytest.approx(k * 0.01)
+    assert cd.stop_force(k, dc, de, -de - 0.01) == pytest.approx(-k * 0.01)
+    assert cd.stop_energy(k, dc, de, -de - 0.01) == pytest.approx(0.5 * k * 1e-4)
 
 
 def test_coupler_axis_rotates_with_car_ends():
@@ -249,4 +270,6 @@ def test_coupler_axis_rotates_with_car_ends():
     cd.buckled_axis(axis, 0.05, out)
     assert np.linalg.norm(out) == pytest.approx(1.0)
     assert np.arccos(out @ axis) == pytest.approx(0.05)
-    assert out[1] > axis[1]  # turned towards the existing misalignment
+    assert out[1] > axis[1]  # a positive turn goes towards +y
+    cd.buckled_axis(axis, -0.05, out)
+    assert out[1] < axis[1]

@@ -13,6 +13,7 @@ __all__ = [
     "Buffer",
     "CollapseTube",
     "Instability",
+    "Swing",
     "Coupler",
     "AntiClimber",
     "Stops",
@@ -43,12 +44,36 @@ class Instability(Section):
 
     residual_ratio: Fraction = field("-", "residual force over the force at overload")
     drop_stroke: Positive = field("m", "stroke over which the force falls to the residual level")
-    deflection_angle: NonNegative = field("rad", "angle by which the buckled coupler axis leaves the car axis")
+    deflection_angle: NonNegative = field(
+        "rad", "angle by which a buckled coupler's force leaves its bar axis, towards the side of the joint's "
+        "misalignment and bounded by the horizontal swing limit")
+    buckling_side: Literal["misalignment", "left", "right"] = field(
+        "", "side a buckled coupler turns to: 'misalignment' follows the joint's actual horizontal kink, and an "
+        "exactly aligned joint takes the seeded imperfection side; 'left' / 'right' force one side (+y / -y)",
+        default="misalignment")
+    imperfection_seed: int = field(
+        "", "seed of the imperfection side (+y or -y, per coupler) used when a joint buckles exactly aligned",
+        default=0, ge=0)
+
+
+class Swing(Section):
+    """Swing of the coupler bar about its pivots relative to each carbody (MODEL.md 6, coupler
+    geometry): centring springs, stops at the swing limits, optional pivot friction."""
+
+    vertical_limit: Positive = field("rad", "largest pitch of the bar relative to a carbody before its stop", lt=1.0)
+    horizontal_limit: Positive = field("rad", "largest yaw of the bar relative to a carbody before its stop", lt=1.0)
+    stop_stiffness: Positive = field("N m/rad", "torsional stiffness of the swing stops beyond the limits")
+    vertical_centring: NonNegative = field("N m/rad", "torsional stiffness centring the bar vertically (support springs)")
+    horizontal_centring: NonNegative = field("N m/rad", "torsional stiffness centring the bar horizontally (plunger springs)")
+    pivot_friction: NonNegative = field("-", "friction coefficient of the pivot: friction torque mu |F| r", default=0.0)
+    pivot_radius: Positive = field("m", "radius r of the pivot's friction torque", default=0.1)
 
 
 class Coupler(Section):
     height: Positive = field("m", "height of the coupler axis above the rail top")
     length: Positive = field("m", "length from the carbody end plane to the coupling face (per car)")
+    pivot_setback: Positive = field("m", "distance of the coupler's pivot behind the carbody end plane (the bar runs pivot to pivot)")
+    swing: Swing
     buffer: Buffer
     collapse_tube: CollapseTube
     transition_stiffness: Positive = field("N/m", "k_t: slope from buffer limit to tube force and of unload transition")
@@ -82,9 +107,38 @@ class Coupler(Section):
                 f"{self.collapse_tube.force} N, or the coupler shears before its tube collapses "
                 "(use crash_env.shear_force_for(tube_force), Table 2 ratio 1.55/1.50)"
             )
+        if self.instability.deflection_angle > self.swing.horizontal_limit:
+            problems.append(
+                f"instability.deflection_angle = {self.instability.deflection_angle}: must not exceed "
+                f"swing.horizontal_limit = {self.swing.horizontal_limit} rad (a buckled coupler turns within its swing limits)"
+            )
+        bar = 2.0 * (self.length + self.pivot_setback)
+        travel = self.total_travel()
+        if bar - travel < BAR_MIN_REMAINING:
+            problems.append(
+                f"pivot_setback = {self.pivot_setback}, length = {self.length}: the pivot-to-pivot bar "
+                f"2 (length + pivot_setback) = {bar:.3f} m must exceed the coupler's total travel {travel:.3f} m "
+                f"(buffer, transition, tube, post-overload drop) by at least {BAR_MIN_REMAINING} m, or the bar "
+                "shortens towards nothing and its transverse stiffness F/L diverges"
+            )
         if problems:
             raise ValueError("; ".join(problems))
         return self
+
+    def total_travel(self) -> float:
+        """Compression at which the coupler's characteristic has been run through [m]: buffer,
+        transition, collapse tube, rigid stage up to the overload force, and (instability) the
+        drop stroke. A pair of heading couplers travels twice this."""
+        fb = self.buffer.stiffness * self.buffer.stroke
+        x = self.buffer.stroke + (self.collapse_tube.force - fb) / self.transition_stiffness + self.collapse_tube.stroke
+        x += max(self.shear_force - self.collapse_tube.force, 0.0) / self.rigid_stiffness
+        if self.overload == "instability":
+            x += self.instability.drop_stroke
+        return x
+
+
+#: least length [m] the pivot-to-pivot bar keeps at the coupler's full travel (Coupler validator)
+BAR_MIN_REMAINING = 0.5
 
 
 class AntiClimber(Section):
@@ -94,14 +148,20 @@ class AntiClimber(Section):
     stroke: Positive = field("m", "d_s: crushing stroke")
     contact_stiffness: Positive = field("N/m", "k_a: contact stiffness")
     interlock_stiffness: Positive = field("N/m", "vertical stiffness of engaged teeth")
-    interlock_release_force: Positive = field("N", "vertical force at which engaged teeth let go")
+    interlock_release_force: Positive = field("N", "vertical force at which engaged teeth let go (tooth strength)")
+    plate_height: Positive = field(
+        "m", "height of the toothed plates: the faces carry load only while their vertical offset is below it")
 
 
 class Stops(Section):
     stiffness: Positive = field("N/m", "k_b of Eq. 23 (all stops)")
     secondary_lateral_clearance: NonNegative = field("m", "delta of the secondary lateral stop")
-    secondary_vertical_clearance: NonNegative = field("m", "delta of the secondary vertical stop")
-    primary_vertical_clearance: NonNegative = field("m", "delta of the primary vertical stop")
+    secondary_vertical_clearance: NonNegative = field("m", "delta of the secondary vertical bump stop (compression of the air spring)")
+    secondary_vertical_extension_clearance: NonNegative = field(
+        "m", "delta of the secondary lifting stop (extension of the air spring beyond its static height)")
+    primary_vertical_clearance: NonNegative = field("m", "delta of the primary vertical bump stop (compression)")
+    primary_vertical_extension_clearance: NonNegative = field(
+        "m", "delta of the primary lifting stop (axle box below the frame beyond the static height)")
 
 
 class TrapezoidSection(Section):
@@ -166,5 +226,13 @@ class Devices(Section):
                 "heading_coupler.overload = "
                 f"{self.heading_coupler.overload!r}: heading couplers shear off (paper section 3.3); "
                 "only intermediate couplers may go unstable"
+            )
+        hc = self.heading_coupler
+        bar = 2.0 * (hc.length + hc.pivot_setback)
+        travel = 2.0 * hc.total_travel()
+        if bar - travel < BAR_MIN_REMAINING:
+            raise ValueError(
+                f"heading_coupler: the locked pair's pivot-to-pivot bar 2 (length + pivot_setback) = {bar:.3f} m "
+                f"must exceed the pair's total travel {travel:.3f} m by at least {BAR_MIN_REMAINING} m"
             )
         return self

@@ -40,7 +40,20 @@ CP_ANG = 11  # deflection angle of a buckled coupler [rad]
 CP_XTRIG = 12  # derived: compression where the tube starts [m]
 CP_XFULL = 13  # derived: compression where the tube stroke is used up [m]
 CP_XOV = 14  # derived: compression where the virgin curve reaches the overload force [m]
-COUPLER_NPARAM = 15
+# swing of the bar about its pivots (MODEL.md 6, coupler geometry)
+CP_TV = 15  # vertical swing limit relative to a carbody [rad]
+CP_TH = 16  # horizontal swing limit [rad]
+CP_KS = 17  # swing-stop stiffness [N m/rad]
+CP_KCV = 18  # vertical centring stiffness [N m/rad]
+CP_KCH = 19  # horizontal centring stiffness [N m/rad]
+CP_MU = 20  # pivot friction coefficient [-]
+CP_RP = 21  # pivot friction radius [m]
+CP_BSIDE = 22  # buckling side: 0 follow the misalignment, +1 left (+y), -1 right (-y)
+CP_BIMP = 23  # imperfection side (+1 / -1) of an exactly aligned joint (seeded, per coupler)
+COUPLER_NPARAM = 24
+
+#: angular-rate regularisation of the pivot friction torque [rad/s]
+PIVOT_FRICTION_RATE = 0.01
 
 #: state[...] of a coupler (float64, length COUPLER_NSTATE, fresh = zeros)
 CS_DMAX = 0  # d_max: largest compression reached [m]
@@ -305,18 +318,130 @@ def coupler_axis(pa, pb, rest_length, axis):
 
 @njit(cache=True)
 def buckled_axis(axis, angle, out):
-    """Axis of a buckled coupler: ``axis`` (3,) turned about the vertical by the deflection angle.
-
-    The turn goes towards the side of the existing lateral misalignment (sign of axis[1];
-    positive y when exactly aligned), so the lateral component pushes the ends apart
-    (jack-knifing). out (3,) unit vector.
-    """
-    sgn = 1.0 if axis[1] >= 0.0 else -1.0
-    c = math.cos(sgn * angle)
-    sn = math.sin(sgn * angle)
+    """Direction of a buckled coupler's force: ``axis`` (3,) turned about the vertical by
+    ``angle`` [rad] (signed: positive towards +y). out (3,) unit vector. The caller chooses the
+    sign (the joint's misalignment, or the seeded imperfection) and bounds the angle by the
+    swing limit (:func:`buckling_turn`)."""
+    c = math.cos(angle)
+    sn = math.sin(angle)
     out[0] = c * axis[0] - sn * axis[1]
     out[1] = sn * axis[0] + c * axis[1]
     out[2] = axis[2]
+
+
+@njit(cache=True)
+def buckling_side(p, phi_a, phi_b):
+    """Side (+1 towards +y, -1 towards -y) a coupler buckles to: forced by CP_BSIDE, else the
+    sign of the bar's horizontal kink against the two carbodies (phi_a + phi_b [rad]), and the
+    seeded imperfection side CP_BIMP where the joint is aligned to within 1e-9 rad."""
+    if p[CP_BSIDE] != 0.0:
+        return p[CP_BSIDE]
+    m = phi_a + phi_b
+    if abs(m) <= 1e-9:
+        return p[CP_BIMP]
+    return 1.0 if m > 0.0 else -1.0
+
+
+@njit(cache=True)
+def buckling_turn(p, side, phi_a, phi_b):
+    """Signed turn [rad] of a buckled coupler's force off its bar axis: the deflection angle,
+    reduced so that the force stays within the horizontal swing limit against both carbodies
+    (zero once the bar itself has swung to its stop)."""
+    room = p[CP_TH] - max(side * phi_a, side * phi_b)
+    return side * min(p[CP_ANG], max(room, 0.0))
+
+
+@njit(cache=True)
+def swing_torque(kc, ks, limit, angle):
+    """Pivot torque [N m] and its elastic energy [J] at a relative swing angle [rad]: centring
+    k_c angle, plus the stop k_s (|angle| - limit) sgn(angle) beyond the limit."""
+    t = kc * angle
+    e = 0.5 * kc * angle * angle
+    over = abs(angle) - limit
+    if over > 0.0:
+        t += ks * over * (1.0 if angle > 0.0 else -1.0)
+        e += 0.5 * ks * over * over
+    return t, e
+
+
+#: out[...] of coupler_bar (float64, length BAR_NOUT)
+BO_FX, BO_FY, BO_FZ = 0, 1, 2  # transverse force on pivot B, global [N] (pivot A gets the opposite)
+BO_TA, BO_TB = 3, 4  # vertical pivot torques T_a, T_b [N m]: carbody c gets the pitch moment -h_c T_c
+BO_SA, BO_SB = 5, 6  # horizontal pivot torques S_a, S_b [N m]: carbody c gets the yaw moment +S_c
+BO_E = 7  # elastic energy of the centring springs and swing stops [J]
+BO_THA, BO_THB, BO_PHA, BO_PHB = 8, 9, 10, 11  # relative angles theta_a, theta_b, phi_a, phi_b [rad]
+BAR_NOUT = 12
+
+
+@njit(cache=True)
+def coupler_bar(p, d, dd, slopes, rates, ang0, axial, out):
+    """Pivot loads of a coupler bar from pivot A to pivot B (MODEL.md 6, coupler geometry).
+
+    d (3,): pB - pA, dd (3,): its rate (global) [m, m/s]; slopes (4,): the carbodies' axes in
+    global terms [z-slope of a, z-slope of b, y-slope of a, y-slope of b] (-h beta and gamma)
+    and rates (4,) their rates; ang0 (4,): [theta_a, theta_b, phi_a, phi_b] at t = 0; axial: the
+    bar's axial force [N] (for the friction torque); out (BAR_NOUT,), see BO_*.
+
+    The bar's angles against carbody c are theta_c = atan2(dz, dx) - slope_z,c - theta_c0 and
+    phi_c = atan2(dy, dx) - slope_y,c - phi_c0. Each pivot carries the torque of
+    :func:`swing_torque` (centring, stop) plus a regularised Coulomb friction torque mu |F| r.
+    The potential depends on the pivot positions through the bar's angles, so its gradient
+    gives the transverse forces -/+ (T_a + T_b) grad(theta) at B / A, and on the carbody
+    attitudes directly (the pitch and yaw moments of BO_TA ... BO_SB): conservative up to the
+    friction.
+    """
+    dx = d[0]
+    dy = d[1]
+    dz = d[2]
+    rv = dx * dx + dz * dz
+    rh = dx * dx + dy * dy
+    thb = math.atan2(dz, dx)
+    phb = math.atan2(dy, dx)
+    thd = (dx * dd[2] - dz * dd[0]) / rv
+    phd = (dx * dd[1] - dy * dd[0]) / rh
+    tha = thb - slopes[0] - ang0[0]
+    thbb = thb - slopes[1] - ang0[1]
+    pha = phb - slopes[2] - ang0[2]
+    phbb = phb - slopes[3] - ang0[3]
+    ta, ea = swing_torque(p[CP_KCV], p[CP_KS], p[CP_TV], tha)
+    tb, eb = swing_torque(p[CP_KCV], p[CP_KS], p[CP_TV], thbb)
+    sa, fa = swing_torque(p[CP_KCH], p[CP_KS], p[CP_TH], pha)
+    sb, fb = swing_torque(p[CP_KCH], p[CP_KS], p[CP_TH], phbb)
+    if p[CP_MU] > 0.0:
+        tf = p[CP_MU] * abs(axial) * p[CP_RP]
+        w = PIVOT_FRICTION_RATE
+        for i in range(4):
+            if i == 0:
+                r = thd - rates[0]
+            elif i == 1:
+                r = thd - rates[1]
+            elif i == 2:
+                r = phd - rates[2]
+            else:
+                r = phd - rates[3]
+            t = tf * r / math.sqrt(r * r + w * w)
+            if i == 0:
+                ta += t
+            elif i == 1:
+                tb += t
+            elif i == 2:
+                sa += t
+            else:
+                sb += t
+    tv = ta + tb
+    th = sa + sb
+    out[BO_FX] = tv * dz / rv + th * dy / rh
+    out[BO_FY] = -th * dx / rh
+    out[BO_FZ] = -tv * dx / rv
+    out[BO_TA] = ta
+    out[BO_TB] = tb
+    out[BO_SA] = sa
+    out[BO_SB] = sb
+    out[BO_E] = ea + eb + fa + fb
+    out[BO_THA] = tha
+    out[BO_THB] = thbb
+    out[BO_PHA] = pha
+    out[BO_PHB] = phbb
 
 
 # ---------------------------------------------------------------------------------------------
@@ -328,7 +453,8 @@ AP_FS = 2  # F_s steady force [N]
 AP_DS = 3  # d_s crushing stroke [m]
 AP_KI = 4  # interlock stiffness (vertical) [N/m]
 AP_FREL = 5  # interlock release force [N]
-ANTI_CLIMBER_NPARAM = 6
+AP_H = 6  # plate height [m]: no load across a larger vertical offset of the faces
+ANTI_CLIMBER_NPARAM = 7
 
 AS_DMAX = 0  # largest approach reached [m]
 AS_FMAX = 1  # Eq. 22 force at AS_DMAX [N]
@@ -421,19 +547,40 @@ def anti_climber_interlock_energy(p, s, dz):
 # Stops (Eq. 23)
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True)
-def stop_force(stiffness, clearance, x):
-    """Eq. 23 (stop): 0 for |x| < delta, else k_b (|x| - delta) sgn(x). x [m], k_b [N/m]."""
-    ax = abs(x)
-    if ax < clearance:
-        return 0.0
-    return stiffness * (ax - clearance) * (1.0 if x > 0.0 else -1.0)
+def anti_climber_bottom(p):
+    """Face approach [m] at which the anti-climber's stroke is used up (d_g + d_u + d_s): beyond
+    it the anti-climber is a solid block on the crush zone, in series with it."""
+    return p[AP_DG] + p[AP_FS] / p[AP_KA] + p[AP_DS]
 
 
 @njit(cache=True)
-def stop_energy(stiffness, clearance, x):
-    """Elastic energy [J] stored in a stop at deflection x (the stop is elastic)."""
-    d = abs(x) - clearance
-    return 0.5 * stiffness * d * d if d > 0.0 else 0.0
+def anti_climber_in_window(p, dz):
+    """True while the toothed plates overlap vertically (|offset| below the plate height)."""
+    return abs(dz) < p[AP_H]
+
+
+@njit(cache=True)
+def stop_force(stiffness, compression_clearance, extension_clearance, x):
+    """Eq. 23 (stop) with one clearance per side (the paper writes one, delta; a vertical stop has a
+    bump stop in compression and a lifting stop in extension): 0 for -delta_e < x < delta_c, else k_b (x - delta_c)
+    in compression (x > 0) or k_b (x + delta_e) in extension. x [m], k_b [N/m]."""
+    if x > compression_clearance:
+        return stiffness * (x - compression_clearance)
+    if x < -extension_clearance:
+        return stiffness * (x + extension_clearance)
+    return 0.0
+
+
+@njit(cache=True)
+def stop_energy(stiffness, compression_clearance, extension_clearance, x):
+    """Elastic energy [J] of :func:`stop_force` at deflection x."""
+    if x > compression_clearance:
+        d = x - compression_clearance
+    elif x < -extension_clearance:
+        d = x + extension_clearance
+    else:
+        return 0.0
+    return 0.5 * stiffness * d * d
 
 
 # ---------------------------------------------------------------------------------------------

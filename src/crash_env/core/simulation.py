@@ -74,11 +74,13 @@ I_AC = I_CB + dv.COUPLER_NSTATE  # anti-climber pair state
 I_CE = I_AC + dv.ANTI_CLIMBER_NSTATE  # car-end state
 I_XA = I_CE + dv.CAR_END_NSTATE  # compression of coupler a (heading pair split) [m]
 I_CX = I_XA + 1  # coupler compression (total) [m]
-I_ACX = I_CX + 1  # anti-climber approach [m]
+I_ACX = I_CX + 1  # anti-climber pair's own compression (face approach less the crush zone's) [m]
 I_ILE = I_ACX + 1  # interlock elastic energy at the last evaluation [J]
 I_ILABS = I_ILE + 1  # interlock energy lost at release / disengagement [J]
-I_EX = I_ILABS + 1  # car-end crush [m]
-I_N = I_EX + 1
+I_EX = I_ILABS + 1  # car-end crush: crush-zone deformation of the pair [m]
+I_SWE = I_EX + 1  # elastic energy of the coupler bar's centring springs and swing stops [J]
+I_BSIDE = I_SWE + 1  # side a buckled coupler turned to (+1 / -1; 0 until it buckles)
+I_N = I_BSIDE + 1
 
 # ---- per-step diagnostics (forces() output) --------------------------------------------------------------
 D_PDAMP, D_PCREEP, D_PFRIC, D_ETRACK, D_EHERTZ, D_ESTOP, D_EVEH, D_OFFTRACK, D_OOT = 0, 1, 2, 3, 4, 5, 6, 7, 8
@@ -112,14 +114,14 @@ class Packed(NamedTuple):
     tr_amp: float  #: sqrt(2 / (m_r l)) [1/sqrt(kg)]
     stop_G: np.ndarray  #: (nc, nst, 38) elongation rows of the stops
     stop_e0: np.ndarray  #: (nc, nst) elongation at u_ref
-    stop_clear: np.ndarray  #: (nst,) clearances delta [m]
+    stop_par: np.ndarray  #: (nc, nst, 4): compression and extension clearances [m], stiffness of the push-only spring on the row [N/m] (0: none), elongation at which it goes slack [m]
     stop_k: float  #: stop stiffness [N/m]
     if_cars: np.ndarray  #: (ni, 2) int64: car a (lower global x), car b
     if_kind: np.ndarray  #: (ni,) int64: 0 heading, 1 intermediate
     if_r: np.ndarray  #: (ni, 3, 2, 3) local points rel. to the carbody CG: [coupler, anti-climber, end] x [a, b]
     if_p0: np.ndarray  #: (ni, 3, 2, 3) global positions of those points at u_ref [m]
-    if_rest: np.ndarray  #: (ni, 4): coupler rest length, anti-climber face distance, end gap [m], height of the end points (section centroid) above the rail [m]
-    cpl_par: np.ndarray  #: (ni, 2, COUPLER_NPARAM); heading: [a, b], intermediate: [coupler, unused]
+    if_rest: np.ndarray  #: (ni, 8): coupler rest length (pivot to pivot), anti-climber face distance, end gap [m], height of the end points (section centroid) above the rail [m], the bar's angles at t = 0 [theta_a, theta_b, phi_a, phi_b] [rad]
+    cpl_par: np.ndarray  #: (ni, 2, COUPLER_NPARAM); heading: [a, b], intermediate: [coupler, unused]; the bar's swing parameters are those of [k, 0]
     ac_par: np.ndarray  #: (ni, ANTI_CLIMBER_NPARAM) (the heading pair as one series device)
     ce_par: np.ndarray  #: (ni, CAR_END_NPARAM)
     ce_poly: np.ndarray  #: (ni, 2, 8, 2) crush sections, CCW, in each end's own frame
@@ -245,11 +247,19 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
                 el = -p.stop_e0[c, s]
                 for j in range(38):
                     el += p.stop_G[c, s, j] * x[c, j]
-                fs = dv.stop_force(p.stop_k, p.stop_clear[s], el)
+                sp = p.stop_par[c, s]
+                fs = dv.stop_force(p.stop_k, sp[0], sp[1], el)
+                if fs != 0.0:
+                    diag[D_ESTOP] += dv.stop_energy(p.stop_k, sp[0], sp[1], el)
+                if sp[2] > 0.0 and el < sp[3]:
+                    # the spring on this row pushes only: beyond its static deflection (slack) its
+                    # linear force in K is cancelled, and so is its energy
+                    d = el - sp[3]
+                    fs -= sp[2] * d
+                    diag[D_EVEH] -= 0.5 * sp[2] * d * d
                 if fs != 0.0:
                     for j in range(38):
                         f[c, j] -= p.stop_G[c, s, j] * fs
-                    diag[D_ESTOP] += dv.stop_energy(p.stop_k, p.stop_clear[s], el)
         # ---- track: rail modes, pads, sleepers, ground -------------------------------------------
         if do_track:
             for d in range(2):
@@ -362,6 +372,11 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
     axis = work.axis
     axis2 = work.axis2
     ceo = work.ceo
+    bout = work.bout
+    dd3 = work.dd3
+    dv3 = work.dv3
+    slopes = work.slopes
+    srates = work.srates
     if do_interfaces:
         for k in range(p.if_cars.shape[0]):
             a = p.if_cars[k, 0]
@@ -371,86 +386,153 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
             for i in range(CH_IF):
                 ifout[k, i] = 0.0
             st = ist[k]
-            # coupler(s)
+            # coupler(s): a bar from pivot A to pivot B (set back behind the end planes)
             _point(p, a, 0, 0, k, x, v, pa, va)
             _point(p, b, 0, 1, k, x, v, pb, vb)
             comp = dv.coupler_axis(pa, pb, p.if_rest[k, 0], axis)
+            sc = st[I_CA:I_CA + dv.COUPLER_NSTATE]
+            cp = p.cpl_par[k, 0]
             if p.if_kind[k] == 0:
-                # the two heading couplers meet face to face: compression only, never coupled in draft
-                fc, xa = dv.series_coupler_force(p.cpl_par[k, 0], st[I_CA:I_CA + dv.COUPLER_NSTATE],
-                                                 p.cpl_par[k, 1], st[I_CB:I_CB + dv.COUPLER_NSTATE], comp)
+                # the two heading couplers meet face to face: compression only, never coupled in
+                # draft; while they press on each other they are one locked bar pivot to pivot
+                fc, xa = dv.series_coupler_force(cp, sc, p.cpl_par[k, 1], st[I_CB:I_CB + dv.COUPLER_NSTATE], comp)
                 fc = max(fc, 0.0)
                 st[I_XA] = xa
-                ax0, ax1, ax2 = axis[0], axis[1], axis[2]
+                bar = comp > 0.0 and sc[dv.CS_SHEARED] < 0.5 and st[I_CB + dv.CS_SHEARED] < 0.5
             else:
-                sc = st[I_CA:I_CA + dv.COUPLER_NSTATE]
-                fc = dv.coupler_force(p.cpl_par[k, 0], sc, comp)
+                fc = dv.coupler_force(cp, sc, comp)
                 st[I_XA] = comp
-                if sc[dv.CS_BUCKLED] > 0.5:
-                    dv.buckled_axis(axis, p.cpl_par[k, 0, dv.CP_ANG], axis2)
-                    ax0, ax1, ax2 = axis2[0], axis2[1], axis2[2]
-                else:
-                    ax0, ax1, ax2 = axis[0], axis[1], axis[2]
+                bar = sc[dv.CS_SHEARED] < 0.5
             st[I_CX] = comp
-            if fc != 0.0:
+            ax0, ax1, ax2 = axis[0], axis[1], axis[2]
+            if bar:
+                for i in range(3):
+                    dd3[i] = pb[i] - pa[i]
+                    dv3[i] = vb[i] - va[i]
+                slopes[0] = -ha * x[a, _CB_PITCH]
+                slopes[1] = -hb * x[b, _CB_PITCH]
+                slopes[2] = x[a, _CB_YAW]
+                slopes[3] = x[b, _CB_YAW]
+                srates[0] = -ha * v[a, _CB_PITCH]
+                srates[1] = -hb * v[b, _CB_PITCH]
+                srates[2] = v[a, _CB_YAW]
+                srates[3] = v[b, _CB_YAW]
+                dv.coupler_bar(cp, dd3, dv3, slopes, srates, p.if_rest[k, 4:8], fc, bout)
+                st[I_SWE] = bout[dv.BO_E]
+                if sc[dv.CS_BUCKLED] > 0.5 and comp >= sc[dv.CS_DMAX]:
+                    # a buckled coupler crushing on its instability characteristic pushes off its bar
+                    # axis, towards the joint's kink; unloading and reloading below its largest
+                    # compression are elastic, along the bar (a stiff spring off its own axis would
+                    # be a circulatory force that pumps energy)
+                    if st[I_BSIDE] == 0.0:  # the side is chosen once, when it buckles
+                        st[I_BSIDE] = dv.buckling_side(cp, bout[dv.BO_PHA], bout[dv.BO_PHB])
+                    turn = dv.buckling_turn(cp, st[I_BSIDE], bout[dv.BO_PHA], bout[dv.BO_PHB])
+                    dv.buckled_axis(axis, turn, axis2)
+                    ax0, ax1, ax2 = axis2[0], axis2[1], axis2[2]
+                fx = fc * ax0 + bout[dv.BO_FX]
+                fy = fc * ax1 + bout[dv.BO_FY]
+                fz = fc * ax2 + bout[dv.BO_FZ]
+                ta = -ha * bout[dv.BO_TA]
+                tb = -hb * bout[dv.BO_TB]
+                f[a, _CB_PITCH] += ta
+                f[b, _CB_PITCH] += tb
+                f[a, _CB_YAW] += bout[dv.BO_SA]
+                f[b, _CB_YAW] += bout[dv.BO_SB]
+                diag[D_PCPL] -= (ta * v[a, _CB_PITCH] + tb * v[b, _CB_PITCH]
+                                 + bout[dv.BO_SA] * v[a, _CB_YAW] + bout[dv.BO_SB] * v[b, _CB_YAW])
+            else:
+                st[I_SWE] = 0.0  # a bar that came apart (shear-off, separation) releases its swing springs
+                fx = fc * ax0
+                fy = fc * ax1
+                fz = fc * ax2
+            if fx != 0.0 or fy != 0.0 or fz != 0.0:
                 diag[D_PCPL] -= _apply(f, v, b, hb, p.if_r[k, 0, 1, 0], p.if_r[k, 0, 1, 1], p.if_r[k, 0, 1, 2],
-                                       fc * ax0, fc * ax1, fc * ax2)
+                                       fx, fy, fz)
                 diag[D_PCPL] -= _apply(f, v, a, ha, p.if_r[k, 0, 0, 0], p.if_r[k, 0, 0, 1], p.if_r[k, 0, 0, 2],
-                                       -fc * ax0, -fc * ax1, -fc * ax2)
+                                       -fx, -fy, -fz)
             ifout[k, CI_CF] = fc
             ifout[k, CI_CX] = comp
-            # anti-climbers (heading interface: the two as one series device) with their interlock
+            # car ends: approach of the end planes beyond first touch
+            _point(p, a, 2, 0, k, x, v, pa, va)
+            _point(p, b, 2, 1, k, x, v, pb, vb)
+            approach = -(pb[0] - pa[0])
+            dyo = pb[1] - pa[1]
+            dzo = pb[2] - pa[2]
+            evx = -(vb[0] - va[0])
+            vy = vb[1] - va[1]
+            vz = vb[2] - va[2]
+            sce = st[I_CE:I_CE + dv.CAR_END_NSTATE]
+            # anti-climbers (heading interface: the two as one series device) with their interlock;
+            # they carry load only while their plates overlap vertically, and once their stroke is
+            # used up they are a solid block on the cab crush zone, in series with it: the crush
+            # zone is then pushed through them, and their own compression is the face approach
+            # less the crush zone's (plastic) deformation
+            fa = 0.0
+            fi = 0.0
+            stack = -1e300
             if p.if_kind[k] == 0:
+                acp = p.ac_par[k]
                 _point(p, a, 1, 0, k, x, v, pa, va)
                 _point(p, b, 1, 1, k, x, v, pb, vb)
                 appr = p.if_rest[k, 1] - (pb[0] - pa[0])
                 sac = st[I_AC:I_AC + dv.ANTI_CLIMBER_NSTATE]
-                fa = dv.anti_climber_force(p.ac_par[k], sac, appr)
                 dz = pb[2] - pa[2]
+                if dv.anti_climber_in_window(acp, dz):
+                    xb = dv.anti_climber_bottom(acp)
+                    stack = appr - xb
+                    xcz = max(sce[dv.ES_XMAX], approach, stack, 0.0)
+                    xac = min(appr - xcz, xb)
+                    fa = dv.anti_climber_force(acp, sac, xac)
+                    st[I_ACX] = xac
+                else:  # plates apart: unloaded, whatever it stored is released
+                    st[I_ACX] = sac[dv.AS_DMAX] - sac[dv.AS_FMAX] / acp[dv.AP_KA]
                 was = sac[dv.AS_ENGAGED]
-                fi = dv.anti_climber_interlock(p.ac_par[k], sac, fa, dz)
+                fi = dv.anti_climber_interlock(acp, sac, fa, dz)
                 if was > 0.5 and sac[dv.AS_ENGAGED] < 0.5:
                     st[I_ILABS] += st[I_ILE]  # teeth let go: their elastic energy is lost
-                st[I_ILE] = dv.anti_climber_interlock_energy(p.ac_par[k], sac, dz)
-                st[I_ACX] = appr
+                st[I_ILE] = dv.anti_climber_interlock_energy(acp, sac, dz)
+                ifout[k, CI_AX] = appr
+                ifout[k, CI_IF] = fi
+            # the crush zone is pushed by the end planes or through the solid anti-climbers,
+            # whichever goes further
+            crush = max(approach, stack)
+            st[I_EX] = crush
+            ifout[k, CI_EX] = crush
+            ifout[k, CI_DZ] = dzo
+            pn = 0.0
+            pd = 0.0
+            if crush > -0.01 or sce[dv.ES_STARTED] > 0.5:
+                dv.car_end_contact(p.ce_par[k], p.ce_poly[k, 0], p.ce_nv[k, 0], p.ce_poly[k, 1], p.ce_nv[k, 1],
+                                   dyo, dzo, crush, evx, vy, vz, sce, work.scratch, ceo)
+                pn = ceo[dv.EO_P]
+                # the crush zone carries max(P, F_ac): the anti-climbers' share at their height, the
+                # rest through the end faces (none while the solid anti-climbers push it alone)
+                if stack >= approach:
+                    fa = max(fa, pn)
+                else:
+                    pd = max(pn - fa, 0.0)
+                if pd > 0.0:
+                    g = pd / pn
+                    fy = ceo[dv.EO_FY] * g
+                    fz = ceo[dv.EO_FZ] * g
+                    zc = p.if_rest[k, 3]
+                    cy = ceo[dv.EO_CY]
+                    cz = ceo[dv.EO_CZ]
+                    pw = _apply(f, v, b, hb, p.if_r[k, 2, 1, 0], p.if_r[k, 2, 1, 1] + hb * (cy - dyo),
+                                p.if_r[k, 2, 1, 2] + (cz - dzo - zc), pd, fy, fz)
+                    pw += _apply(f, v, a, ha, p.if_r[k, 2, 0, 0], p.if_r[k, 2, 0, 1] + ha * cy,
+                                 p.if_r[k, 2, 0, 2] + (cz - zc), -pd, -fy, -fz)
+                    pfr = -(fy * vy + fz * vz)  # friction: dissipated at the sliding speed
+                    diag[D_PFRIC] += pfr
+                    diag[D_PEND] += -pw - pfr
+            ifout[k, CI_EF] = max(pn, fa) if p.if_kind[k] == 0 else pn
+            if p.if_kind[k] == 0:
                 if fa != 0.0 or fi != 0.0:
                     diag[D_PAC] -= _apply(f, v, b, hb, p.if_r[k, 1, 1, 0], p.if_r[k, 1, 1, 1], p.if_r[k, 1, 1, 2],
                                           fa, 0.0, fi)
                     diag[D_PAC] -= _apply(f, v, a, ha, p.if_r[k, 1, 0, 0], p.if_r[k, 1, 0, 1], p.if_r[k, 1, 0, 2],
                                           -fa, 0.0, -fi)
                 ifout[k, CI_AF] = fa
-                ifout[k, CI_AX] = appr
-                ifout[k, CI_IF] = fi
-            # car ends
-            _point(p, a, 2, 0, k, x, v, pa, va)
-            _point(p, b, 2, 1, k, x, v, pb, vb)
-            crush = -(pb[0] - pa[0])  # approach of the end planes beyond first touch
-            st[I_EX] = crush
-            sce = st[I_CE:I_CE + dv.CAR_END_NSTATE]
-            dyo = pb[1] - pa[1]
-            dzo = pb[2] - pa[2]
-            ifout[k, CI_EX] = crush
-            ifout[k, CI_DZ] = dzo
-            if crush > -0.01 or sce[dv.ES_STARTED] > 0.5:
-                vy = vb[1] - va[1]
-                vz = vb[2] - va[2]
-                dv.car_end_contact(p.ce_par[k], p.ce_poly[k, 0], p.ce_nv[k, 0], p.ce_poly[k, 1], p.ce_nv[k, 1],
-                                   dyo, dzo, crush, -(vb[0] - va[0]), vy, vz, sce, work.scratch, ceo)
-                pn = ceo[dv.EO_P]
-                fy = ceo[dv.EO_FY]
-                fz = ceo[dv.EO_FZ]
-                if pn != 0.0:
-                    zc = p.if_rest[k, 3]
-                    cy = ceo[dv.EO_CY]
-                    cz = ceo[dv.EO_CZ]
-                    pw = _apply(f, v, b, hb, p.if_r[k, 2, 1, 0], p.if_r[k, 2, 1, 1] + hb * (cy - dyo),
-                                p.if_r[k, 2, 1, 2] + (cz - dzo - zc), pn, fy, fz)
-                    pw += _apply(f, v, a, ha, p.if_r[k, 2, 0, 0], p.if_r[k, 2, 0, 1] + ha * cy,
-                                 p.if_r[k, 2, 0, 2] + (cz - zc), -pn, -fy, -fz)
-                    pfr = -(fy * vy + fz * vz)  # friction: dissipated at the sliding speed
-                    diag[D_PFRIC] += pfr
-                    diag[D_PEND] += -pw - pfr
-                ifout[k, CI_EF] = pn
 
 
 class Work(NamedTuple):
@@ -474,15 +556,25 @@ class Work(NamedTuple):
     pfall: np.ndarray  # (nc * 4, nsl) pad forces
     fmall: np.ndarray  # (nc * 4, nk) their modal forces
     vals: np.ndarray  # (2, N_Q) contact candidates of one wheel
+    bout: np.ndarray  # (BAR_NOUT,) coupler bar loads
+    dd3: np.ndarray  # (3,) pivot B - pivot A
+    dv3: np.ndarray  # (3,) its rate
+    slopes: np.ndarray  # (4,) carbody axes' slopes
+    srates: np.ndarray  # (4,) their rates
 
 
 @njit(cache=True)
 def _device_energy(p, ist):
-    """Elastic energy [J] stored in the couplers, the anti-climbers (crush and interlock) and the
-    car ends, from their states. What a device absorbed is the work done on it minus this."""
+    """Elastic energy [J] stored in the couplers (characteristic and swing springs), the
+    anti-climbers (crush and interlock) and the car ends, from their states, and what the
+    anti-climbers absorbed by their own law (crush and released interlock) [J]. What a device
+    absorbed is the work done on it minus what it stores; at the heading interface the crush
+    zone also takes work through the solid anti-climbers, so the anti-climbers' absorbed energy
+    is their law's and the rest of the interface's work is the car ends'."""
     s_c = 0.0
     s_a = 0.0
     s_e = 0.0
+    a_a = 0.0
     for k in range(p.if_cars.shape[0]):
         st = ist[k]
         sa = st[I_CA:I_CA + dv.COUPLER_NSTATE]
@@ -491,12 +583,15 @@ def _device_energy(p, ist):
             if sa[dv.CS_SHEARED] < 0.5 and sb[dv.CS_SHEARED] < 0.5:  # a broken pair stores nothing
                 s_c += dv.coupler_energy(p.cpl_par[k, 0], sa, st[I_XA])[1]
                 s_c += dv.coupler_energy(p.cpl_par[k, 1], sb, st[I_CX] - st[I_XA])[1]
-            s_a += dv.anti_climber_energy(p.ac_par[k], st[I_AC:I_AC + dv.ANTI_CLIMBER_NSTATE], st[I_ACX])[1]
-            s_a += st[I_ILE]
+            sac = st[I_AC:I_AC + dv.ANTI_CLIMBER_NSTATE]
+            ab, stv = dv.anti_climber_energy(p.ac_par[k], sac, st[I_ACX])
+            s_a += stv + st[I_ILE]
+            a_a += ab + st[I_ILABS]
         else:
             s_c += dv.coupler_energy(p.cpl_par[k, 0], sa, st[I_XA])[1]
+        s_c += st[I_SWE]
         s_e += dv.car_end_energy(p.ce_par[k], st[I_CE:I_CE + dv.CAR_END_NSTATE], st[I_EX])[1]
-    return s_c, s_a, s_e
+    return s_c, s_a, s_e, a_a
 
 
 @njit(cache=True)
@@ -505,7 +600,7 @@ def _new_work(nc, nk, nsl, max_vertices):
                 np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3),
                 np.zeros(dv.CAR_END_NOUT), np.zeros((3, 2 * max_vertices, 2)),
                 np.zeros((nc * 8, nk)), np.zeros((nc * 8, nsl)), np.zeros((nc * 4, nsl)), np.zeros((nc * 4, nk)),
-                np.zeros((2, wr.N_Q)))
+                np.zeros((2, wr.N_Q)), np.zeros(dv.BAR_NOUT), np.zeros(3), np.zeros(3), np.zeros(4), np.zeros(4))
 
 
 @njit(cache=True)
@@ -542,7 +637,7 @@ def _write_row(p, x, v, ist, f, ifout, lift, diag, dis, t, row):
         for i in range(CH_IF):
             row[o + i] = ifout[k, i]
     o = 1 + nc * CH_CAR + ni * CH_IF
-    s_c, s_a, s_e = _device_energy(p, ist)
+    s_c, s_a, s_e, a_a = _device_energy(p, ist)
     row[o + E_KIN] = kin
     row[o + E_VEH] = diag[D_EVEH]
     row[o + E_TRACK] = diag[D_ETRACK]
@@ -550,8 +645,8 @@ def _write_row(p, x, v, ist, f, ifout, lift, diag, dis, t, row):
     row[o + E_STOPS] = diag[D_ESTOP]
     row[o + E_STORED] = s_c + s_a + s_e
     row[o + E_ABS_COUPLER] = dis[3] - s_c
-    row[o + E_ABS_AC] = dis[4] - s_a
-    row[o + E_ABS_END] = dis[5] - s_e
+    row[o + E_ABS_AC] = a_a
+    row[o + E_ABS_END] = dis[4] + dis[5] - s_a - s_e - a_a
     row[o + E_DAMP] = dis[0]
     row[o + E_CREEP] = dis[1]
     row[o + E_FRICTION] = dis[2]
@@ -711,7 +806,7 @@ def run_batch(pb, xs, vs, ists, hists, acc_max, lift_max, infos):
         q = Packed(pb.heading[i], pb.mass[i], pb.free[i], pb.K[i], pb.C[i], pb.f_const[i], pb.u_ref[i],
                    pb.ws_s[i], pb.ws_table[i], pb.wr_geometry[gi], pb.wr_grid[i], pb.wr_params[i],
                    pb.tr_Ys[yi], pb.tr_YsT[yi], pb.tr_omega2[i], pb.tr_par[i], pb.tr_len[i], pb.tr_amp[i], pb.stop_G[i],
-                   pb.stop_e0[i], pb.stop_clear[i], pb.stop_k[i], pb.if_cars[i], pb.if_kind[i], pb.if_r[i],
+                   pb.stop_e0[i], pb.stop_par[i], pb.stop_k[i], pb.if_cars[i], pb.if_kind[i], pb.if_r[i],
                    pb.if_p0[i], pb.if_rest[i], pb.cpl_par[i], pb.ac_par[i], pb.ce_par[i], pb.ce_poly[i],
                    pb.ce_nv[i], pb.sim[i])
         run(q, xs[i], vs[i], ists[i], hists[i], acc_max[i], lift_max[i], infos[i])

@@ -59,6 +59,16 @@ def coupler_params(coupler) -> np.ndarray:
     p[_core.CP_RES] = coupler.instability.residual_ratio
     p[_core.CP_LD] = coupler.instability.drop_stroke
     p[_core.CP_ANG] = coupler.instability.deflection_angle
+    sw = coupler.swing
+    p[_core.CP_TV] = sw.vertical_limit
+    p[_core.CP_TH] = sw.horizontal_limit
+    p[_core.CP_KS] = sw.stop_stiffness
+    p[_core.CP_KCV] = sw.vertical_centring
+    p[_core.CP_KCH] = sw.horizontal_centring
+    p[_core.CP_MU] = sw.pivot_friction
+    p[_core.CP_RP] = sw.pivot_radius
+    p[_core.CP_BSIDE] = {"misalignment": 0.0, "left": 1.0, "right": -1.0}[coupler.instability.buckling_side]
+    p[_core.CP_BIMP] = 1.0  # pack() draws the seeded side per coupler
     _core.coupler_derive(p)
     return p
 
@@ -78,16 +88,20 @@ def anti_climber_params(anti_climber, gap: float = 0.0) -> np.ndarray:
     p[_core.AP_DS] = anti_climber.stroke
     p[_core.AP_KI] = anti_climber.interlock_stiffness
     p[_core.AP_FREL] = anti_climber.interlock_release_force
+    p[_core.AP_H] = anti_climber.plate_height
     return p
 
 
 class StopParams(NamedTuple):
-    """Eq. 23 parameters: stiffness [N/m] and clearances delta [m] of the three stops."""
+    """Eq. 23 parameters: stiffness [N/m] and clearances delta [m] of the stops (vertical stops:
+    one in compression, the bump stop, and one in extension, the lifting stop)."""
 
     stiffness: float
     secondary_lateral_clearance: float
     secondary_vertical_clearance: float
+    secondary_vertical_extension_clearance: float
     primary_vertical_clearance: float
+    primary_vertical_extension_clearance: float
 
 
 def stop_params(stops) -> StopParams:
@@ -95,7 +109,9 @@ def stop_params(stops) -> StopParams:
         float(stops.stiffness),
         float(stops.secondary_lateral_clearance),
         float(stops.secondary_vertical_clearance),
+        float(stops.secondary_vertical_extension_clearance),
         float(stops.primary_vertical_clearance),
+        float(stops.primary_vertical_extension_clearance),
     )
 
 

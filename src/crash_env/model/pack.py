@@ -277,6 +277,7 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
     wheel_loads = np.zeros((nc, 4))
     stops = config.devices.stops
     vms = []
+    du_all = np.zeros((nc, N_DOF))  # attitude offsets held by the preload
     w_z = [dof_index(f"w{j}", "z") for j in range(1, 5)]
     body = [i for i in range(N_DOF) if i not in w_z]
     for c, car in enumerate(cars):
@@ -337,6 +338,7 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
             du[dof_index("cb", "pitch")] = car.heading * sc.carbody_pitch
             du[dof_index("cb", "yaw")] = sc.carbody_yaw
         f_const[c] = g + vm.K @ du
+        du_all[c] = du
         x0[c, :N_DOF] = u + du
         if car.side == "moving":
             for b in ("cb", "bg1", "bg2", "w1", "w2", "w3", "w4"):
@@ -347,24 +349,31 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
             free[c] = 0.0
             for b in ("cb", "bg1", "bg2", "w1", "w2", "w3", "w4"):
                 free[c, dof_index(b, "x")] = 1.0
-    # stops: secondary lateral (per bogie), secondary vertical (per spring), primary vertical (per spring)
-    stop_G, stop_clear = [], []
+    # stops: secondary lateral (per bogie), secondary vertical (per spring), primary vertical (per
+    # spring). Vertical rows carry a bump stop (compression), a lifting stop (extension) and the
+    # push-only spring of the row: an air spring or a seated coil spring carries no tension, so
+    # beyond its static deflection (slack) its linear force is cancelled in the loop.
+    stop_G = []
+    stop_par = np.zeros((nc, 2 * 3 + 8, 4))
     for c, vm in enumerate(vms):
         rows = []
         names = {e.name: i for i, e in enumerate(vm.elements)}
-        clear = []
         for bg in ("bg1", "bg2"):
-            rows.append(0.5 * (vm.G[names[f"secondary {bg} left y"]] + vm.G[names[f"secondary {bg} right y"]]))
-            clear.append(stops.secondary_lateral_clearance)
+            rows.append((0.5 * (vm.G[names[f"secondary {bg} left y"]] + vm.G[names[f"secondary {bg} right y"]]),
+                         stops.secondary_lateral_clearance, stops.secondary_lateral_clearance, None))
             for side in ("left", "right"):
-                rows.append(vm.G[names[f"secondary {bg} {side} z"]])
-                clear.append(stops.secondary_vertical_clearance)
+                rows.append((vm.G[names[f"secondary {bg} {side} z"]], stops.secondary_vertical_clearance,
+                             stops.secondary_vertical_extension_clearance, vm.elements[names[f"secondary {bg} {side} z"]]))
         for w in range(1, 5):
             for side in ("left", "right"):
-                rows.append(vm.G[names[f"primary w{w} {side} z"]])
-                clear.append(stops.primary_vertical_clearance)
-        stop_G.append(np.array(rows))
-        stop_clear = np.array(clear)
+                rows.append((vm.G[names[f"primary w{w} {side} z"]], stops.primary_vertical_clearance,
+                             stops.primary_vertical_extension_clearance, vm.elements[names[f"primary w{w} {side} z"]]))
+        stop_G.append(np.array([r[0] for r in rows]))
+        for i, (row, cc, ce, el) in enumerate(rows):
+            # the row's elongation is measured from u_ref; the spring goes slack where its own
+            # compression G (x - du) (zero force, with the attitude preload) reaches zero
+            slack = float(row @ du_all[c] - row @ u_ref[c])
+            stop_par[c, i] = (cc, ce, 0.0 if el is None else el.stiffness, slack)
     stop_G = np.ascontiguousarray(np.stack(stop_G))
     stop_e0 = np.einsum("csd,cd->cs", stop_G, u_ref)
 
@@ -375,7 +384,7 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
     if_kind = np.zeros(ni, np.int64)
     if_r = np.zeros((ni, 3, 2, 3))
     if_p0 = np.zeros((ni, 3, 2, 3))
-    if_rest = np.zeros((ni, 4))
+    if_rest = np.zeros((ni, 8))
     cpl_par = np.zeros((ni, 2, _dev.COUPLER_NPARAM))
     ac_par = np.zeros((ni, _dev.ANTI_CLIMBER_NPARAM))
     ce_par = np.zeros((ni, _dev.CAR_END_NPARAM))
@@ -386,6 +395,7 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
     heading_cpl = _devices.coupler_params(dev.heading_coupler)
     mid_cpl = _devices.coupler_params(dev.intermediate_coupler)
     p_now = np.zeros((ni, 3, 2, 3))
+    imperfection = np.random.default_rng(dev.intermediate_coupler.instability.imperfection_seed)
     for k, itf in enumerate(layout.interfaces):
         if_cars[k] = (itf.car_a, itf.car_b)
         if_kind[k] = 0 if itf.kind == "heading" else 1
@@ -397,8 +407,9 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
             car = cars[ci]
             ct = config.car_types[car.car_type]
             xe = ct.front_end.distance if end == "front" else -ct.rear_end.distance
+            xp = xe - math.copysign(cpl.pivot_setback, xe)  # the coupler's pivot, behind the end plane
             h_cg = ct.carbody_cg_height
-            pts = ((xe, 0.0, cpl.height - h_cg), (xe, 0.0, dev.anti_climber.height - h_cg), (xe, 0.0, sec_cz - h_cg))
+            pts = ((xp, 0.0, cpl.height - h_cg), (xe, 0.0, dev.anti_climber.height - h_cg), (xe, 0.0, sec_cz - h_cg))
             for kind, r in enumerate(pts):
                 if_r[k, kind, e] = r
                 if_p0[k, kind, e] = _local_point_global(car.heading, car.cg_x, h_cg, r)
@@ -423,7 +434,18 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
         else:
             if_rest[k, 0] = dist
             cpl_par[k, 0] = mid_cpl
-            cpl_par[k, 1] = mid_cpl
+            cpl_par[k, 0, _dev.CP_BIMP] = float(imperfection.choice((-1.0, 1.0)))
+            cpl_par[k, 1] = cpl_par[k, 0]
+        # the bar's angles against both carbodies at t = 0 (the swing springs start unloaded)
+        dbar = p_now[k, 0, 1] - p_now[k, 0, 0]
+        th_bar = math.atan2(dbar[2], dbar[0])
+        ph_bar = math.atan2(dbar[1], dbar[0])
+        ia, ib = itf.car_a, itf.car_b
+        pitch, yaw = dof_index("cb", "pitch"), dof_index("cb", "yaw")
+        if_rest[k, 4] = th_bar + cars[ia].heading * x0[ia, pitch]
+        if_rest[k, 5] = th_bar + cars[ib].heading * x0[ib, pitch]
+        if_rest[k, 6] = ph_bar - x0[ia, yaw]
+        if_rest[k, 7] = ph_bar - x0[ib, yaw]
         if_rest[k, 2] = float(p_now[k, 2, 1, 0] - p_now[k, 2, 0, 0])
         if_rest[k, 3] = sec_cz  # height of the end points: the car-end force acts at the overlap's centroid
         ce_par[k] = ce.params
@@ -457,7 +479,7 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
     packed = Packed(
         heading, mass, free, K, C, f_const, u_ref, ws_s, ws_table, wr_geometry, wr_grid, wr_params,
         tr_Ys, np.ascontiguousarray(tr_Ys.T), tr_omega2, tr_par, float(tm.length), float(math.sqrt(2.0 / (tm.rail_mass * tm.length))),
-        stop_G, stop_e0, np.ascontiguousarray(stop_clear), float(stops.stiffness),
+        stop_G, stop_e0, stop_par, float(stops.stiffness),
         if_cars, if_kind, if_r, if_p0, if_rest, cpl_par, ac_par, ce_par, ce_poly, ce_nv, sim,
     )
     info = PackInfo(
@@ -492,7 +514,13 @@ def _stiffest(config, vms, omega_track, tables, wheel_loads, heading_cpl, mid_cp
         cands.append((math.sqrt(2 * k_h / m_w), "Hertz wheel-rail contact"))
     m_cb = min(vm.M[0, 0] for vm in vms)
     for name, k in (("heading coupler rigid stage", heading_cpl[_dev.CP_KR]),
-                    ("intermediate coupler rigid stage", mid_cpl[_dev.CP_KR])):
+                    ("intermediate coupler rigid stage", mid_cpl[_dev.CP_KR]),
+                    ("anti-climber interlock", config.devices.anti_climber.interlock_stiffness)):
         cands.append((math.sqrt(2 * k / m_cb), name))
+    # swing stops: the stop torque over the bar length, as a transverse stiffness on the carbody
+    for name, cp, cfg in (("heading coupler swing stop", heading_cpl, config.devices.heading_coupler),
+                          ("intermediate coupler swing stop", mid_cpl, config.devices.intermediate_coupler)):
+        bar = 2.0 * (cfg.length + cfg.pivot_setback)
+        cands.append((math.sqrt(2 * 2 * cp[_dev.CP_KS] / bar**2 / m_cb), name))
     omega, name = max(cands)
     return omega, name

@@ -43,7 +43,7 @@ def device_paths(config) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     x = _path([-3 * st.secondary_lateral_clearance, 3 * st.secondary_lateral_clearance])
     out["secondary lateral stop"] = (
         x,
-        np.array([cd.stop_force(st.stiffness, st.secondary_lateral_clearance, xi) for xi in x]),
+        np.array([cd.stop_force(st.stiffness, st.secondary_lateral_clearance, st.secondary_lateral_clearance, xi) for xi in x]),
     )
     for kind in ("cab", "intermediate"):
         it = ce.car_end_interface(config.car_ends, kind)
