@@ -139,6 +139,9 @@ class SimResult:
     warnings: tuple[str, ...] = ()
     config_name: str = ""
     interfaces: tuple[str, ...] = field(default=())
+    #: per interface (same order as ``interfaces``): the coupler's overload record, "none",
+    #: "sheared" or "buckled" (for the heading pair: either coupler)
+    coupler_overload: tuple[str, ...] = field(default=())
 
     @property
     def ok(self) -> bool:
@@ -160,6 +163,7 @@ class SimResult:
             "energy_J": {k: v for k, v in self.energy.items() if k not in ("balance_error", "balance_error_end")},
             "energy_balance_error": self.energy.get("balance_error"),
             "warnings": list(self.warnings),
+            "coupler_overload": dict(zip(self.interfaces, self.coupler_overload)),
         })
 
     def save(self, directory: str | os.PathLike) -> Path:
@@ -549,10 +553,17 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
                 "time_step_s": info.time_step, "method": config.integration.method,
                 "fidelity": config.integration.fidelity,
                 "stable_step_s": info.stable_step, "stiffest_element": info.stiffest}
+    overload = []
+    for k, itf in enumerate(layout.interfaces):
+        flags = [ist[k, o + _dev.CS_SHEARED] for o in (_sim.I_CA, _sim.I_CB)] if itf.kind == "heading" else \
+            [ist[k, _sim.I_CA + _dev.CS_SHEARED]]
+        buckled = ist[k, _sim.I_CA + _dev.CS_BUCKLED] > 0.5
+        overload.append("sheared" if max(flags) > 0.5 else "buckled" if buckled else "none")
     return SimResult(status=status, message=_MESSAGES[status], tcss=tcss, vehicles=tuple(vehicles),
                      energy=energy, history=history, settings=settings,
                      end_time=steps * info.time_step, steps=steps, wall_time=wall,
-                     warnings=tuple(warn), config_name=config.name, interfaces=tuple(if_names))
+                     warnings=tuple(warn), config_name=config.name, interfaces=tuple(if_names),
+                     coupler_overload=tuple(overload))
 
 
 class _CallableModule(types.ModuleType):
