@@ -23,6 +23,8 @@ __all__ = [
     "indicator_indices",
     "vehicle_safety_score",
     "train_collision_state_score",
+    "CRUSH_READINGS",
+    "car_end_crush",
 ]
 
 #: AHP weights of Eq. 24 (wheel lift, car-end crush, 30 ms acceleration); they sum to 1.
@@ -58,7 +60,7 @@ class VehicleIndicators:
     """Simulated EN 15227 indicators of one vehicle (val_c of Eq. 24)."""
 
     wheel_lift: float  #: largest wheel-rail separation [m]
-    car_end_crush: float  #: largest car-end crush of the vehicle's two ends [m]
+    car_end_crush: float  #: largest crush of the vehicle's two ends [m] (``tcss.crush_reading``)
     acceleration: float  #: 30 ms maximum average longitudinal acceleration [m/s^2]
 
 
@@ -82,3 +84,46 @@ def vehicle_safety_score(indices: tuple[float, float, float]) -> float:
 def train_collision_state_score(vss: list[float]) -> float:
     """Eq. 25: TCSS = sum of the vehicles' VSS + 10."""
     return float(sum(vss) + TCSS_OFFSET)
+
+
+#: Readings of the car-end crush indicator (``tcss.crush_reading``).
+CRUSH_READINGS = ("per_vehicle", "approach")
+
+
+def car_end_crush(approach, interface_cars, n_cars: int, reading: str = "per_vehicle",
+                  share_a=None) -> tuple[np.ndarray, np.ndarray]:
+    """Car-end crush of each end and each vehicle from the interfaces' largest approach.
+
+    ``approach`` (ni,): largest approach of the two end planes beyond first touch at each
+    interface [m] (the pair's crush, Eq. 10's x); ``interface_cars`` (ni, 2): the vehicle index
+    of end a and end b; ``share_a`` (ni,): fraction of the approach taken by end a (default 1/2).
+
+    ``reading="per_vehicle"``: the two ends are in series and carry the same force, so each
+    vehicle's end takes its own share of the approach (half each for two ends of the same type and
+    force law, as at every interface of this model: cab-cab at the heading interface,
+    intermediate-intermediate inside a trainset); the two shares of an interface sum to its
+    approach. ``reading="approach"``: each end reports the pair's whole approach (the reading
+    before issue 13; what a model that lumps both ends into one crush zone would call the crush).
+
+    Returns (per_end (ni, 2), per_vehicle (n_cars,)); a vehicle's crush is the larger of its
+    two ends' (0 for a vehicle with no end in contact).
+    """
+    if reading not in CRUSH_READINGS:
+        raise ValueError(f"reading = {reading!r}: must be one of {list(CRUSH_READINGS)}")
+    x = np.maximum(np.asarray(approach, dtype=float), 0.0)
+    cars = np.asarray(interface_cars, dtype=np.int64)
+    if x.ndim != 1 or cars.shape != (x.size, 2):
+        raise ValueError(f"approach {x.shape} and interface_cars {cars.shape}: must be (ni,) and (ni, 2)")
+    if reading == "approach":
+        per_end = np.stack([x, x], axis=1)
+    else:
+        sa = np.full(x.size, 0.5) if share_a is None else np.asarray(share_a, dtype=float)
+        if sa.shape != x.shape or not np.all((sa >= 0.0) & (sa <= 1.0)):
+            raise ValueError(f"share_a = {sa!r}: must be (ni,) fractions in [0, 1]")
+        per_end = np.stack([sa * x, x - sa * x], axis=1)
+    per_vehicle = np.zeros(int(n_cars))
+    for k in range(x.size):
+        for e in range(2):
+            c = cars[k, e]
+            per_vehicle[c] = max(per_vehicle[c], per_end[k, e])
+    return per_end, per_vehicle

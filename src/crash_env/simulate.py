@@ -29,6 +29,7 @@ from .core import devices as _dev
 from .core import simulation as _sim
 from .metrics import (
     VehicleIndicators,
+    car_end_crush,
     indicator_indices,
     train_collision_state_score,
     vehicle_safety_score,
@@ -83,11 +84,16 @@ class VehicleResult:
     indices: tuple[float, float, float]  #: (wheel lift, car-end crush, acceleration)
     vss: float
     in_tcss: bool  #: summed into the TCSS (``tcss.vehicles``)
+    #: (interface, largest crush of this vehicle's own end there [m]) for each of its ends in an
+    #: interface; with ``tcss.crush_reading: per_vehicle`` the two ends of an interface sum to
+    #: the pair's approach, with ``approach`` each reports the whole approach
+    end_crush: tuple[tuple[str, float], ...] = ()
 
     def to_dict(self) -> dict:
         ind = self.indicators
         return {"name": self.name, "side": self.side, "index": self.index,
                 "wheel_lift_m": ind.wheel_lift, "car_end_crush_m": ind.car_end_crush,
+                "end_crush_m": dict(self.end_crush),
                 "acceleration_m_s2": ind.acceleration,
                 "index_wheel_lift": self.indices[0], "index_crush": self.indices[1],
                 "index_acceleration": self.indices[2], "vss": self.vss, "in_tcss": self.in_tcss}
@@ -100,8 +106,10 @@ class History:
     Names: ``"<car>/<channel>"`` (car e.g. "moving A1"; channels vx, ax, dz, pitch, dy, yaw,
     lift), ``"<interface>/<channel>"`` (interface "heading" or e.g. "moving A1-A2"; channels
     coupler_force, coupler_compression, anticlimber_force, anticlimber_approach, end_force,
-    end_crush, end_dz, interlock_force), ``"energy/<term>"`` [J] and ``"momentum/x"`` (all
-    bodies, global x) [kg m/s].
+    end_crush (the pair's approach of the end planes beyond first touch, negative while apart),
+    end_dz (vertical offset of end b relative to end a: at the heading interface, standing cab
+    end minus moving cab end, global z), interlock_force), ``"energy/<term>"`` [J] and
+    ``"momentum/x"`` (all bodies, global x) [kg m/s].
     """
 
     t: np.ndarray
@@ -180,7 +188,7 @@ class SimResult:
                  f"  simulated {self.end_time:.3f} s in {self.steps} steps, {self.wall_time:.2f} s wall"]
         if self.tcss is not None:
             lines.append(f"  TCSS = {self.tcss:.3f}   (sum of VSS over {s['vehicles']} trainsets + 10; "
-                         "Eq. 24-25)")
+                         f"Eq. 24-25; crush read {s['crush_reading'].replace('_', ' ')})")
         else:
             lines.append("  TCSS: none (the run did not end normally)")
         lim = (s["wheel_lift_limit_m"], s["crush_limit_m"], s["acceleration_limit_m_s2"])
@@ -305,6 +313,7 @@ def prepare(config: Config):
     exceed MAX_STEPS or MAX_HISTORY_BYTES, or when no finite model can be built from it."""
     _check_run_size(config)
     packed, info = _pack_checked(config)
+    _end_shares(config, info)  # the crush reading can be computed for these car ends
     dt = config.integration.time_step
     if dt > info.stable_step:
         raise ConfigError([
@@ -458,6 +467,35 @@ def _short(x) -> str:
 
 
 # ---------------------------------------------------------------------------------------------
+def _end_kind(config: Config, layout, car: int, end: str) -> str:
+    ct = config.car_types[layout.cars[car].car_type]
+    return (ct.front_end if end == "front" else ct.rear_end).kind
+
+
+def _end_shares(config: Config, info: PackInfo) -> np.ndarray:
+    """Fraction of each interface's approach taken by its end a (``tcss.crush_reading:
+    per_vehicle``): 1/2, since the two ends are in series (same force) and of the same type,
+    hence the same force law. Two ends of different types would split it by their own laws,
+    which the car-end contact (one law per interface) does not carry: refused, naming them."""
+    layout = info.layout
+    shares = np.full(len(layout.interfaces), 0.5)
+    if config.tcss.crush_reading != "per_vehicle":
+        return shares
+    problems = []
+    for itf in layout.interfaces:
+        ka, kb = _end_kind(config, layout, itf.car_a, itf.end_a), _end_kind(config, layout, itf.car_b, itf.end_b)
+        if ka != kb:
+            a, b = layout.cars[itf.car_a], layout.cars[itf.car_b]
+            problems.append(
+                f"tcss.crush_reading = 'per_vehicle': the ends meeting at {a.side} {a.name} ({itf.end_a} end, "
+                f"{ka}) and {b.side} {b.name} ({itf.end_b} end, {kb}) are of different types; rule: the per-vehicle "
+                "crush splits the pair's approach at equal force, which needs both ends of one type (one force "
+                "law); make the two ends' kind equal or set tcss.crush_reading: approach")
+    if problems:
+        raise ConfigError(problems)
+    return shares
+
+
 def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, wall) -> SimResult:
     status = _sim.STATUS_NAMES[int(inf[0])]
     steps = int(inf[1])
@@ -515,17 +553,17 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
     tc = config.tcss
     wl_limit = tc.wheel_lift_limit_fraction * info.flange_height
     limits = (wl_limit, tc.crush_limit, tc.acceleration_limit)
-    crush = np.zeros(nc)
-    for k, itf in enumerate(layout.interfaces):
-        xmax = float(ist[k, _sim.I_CE + _dev.ES_XMAX])
-        for c in (itf.car_a, itf.car_b):
-            crush[c] = max(crush[c], xmax)
+    approach = np.array([float(ist[k, _sim.I_CE + _dev.ES_XMAX]) for k in range(ni)])
+    if_pairs = np.array([(itf.car_a, itf.car_b) for itf in layout.interfaces], dtype=np.int64).reshape(ni, 2)
+    per_end, crush = car_end_crush(approach, if_pairs, nc, tc.crush_reading, _end_shares(config, info))
     vehicles = []
     for c, car in enumerate(layout.cars):
         ind = VehicleIndicators(float(lift[c]), float(crush[c]), float(acc[c]))
         idx = indicator_indices(ind, *limits)
         in_tcss = tc.vehicles == "both" or car.side == "moving"
-        vehicles.append(VehicleResult(names[c], car.side, car.index, ind, idx, vehicle_safety_score(idx), in_tcss))
+        ends = tuple((if_names[k], float(per_end[k, e])) for k in range(ni) for e in range(2) if if_pairs[k, e] == c)
+        vehicles.append(VehicleResult(names[c], car.side, car.index, ind, idx, vehicle_safety_score(idx), in_tcss,
+                                      ends))
     ok = status in OK_STATUSES
     values_finite = all(math.isfinite(x) for v in vehicles for x in (v.vss,))
     tcss = train_collision_state_score([v.vss for v in vehicles if v.in_tcss]) if ok and values_finite else None
@@ -545,7 +583,8 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
             warn.append(f"car-end crush {xmax:.3f} m at {if_names[k]} exceeds the crush-zone length {zl} m")
     settings = {"wheel_lift_limit_m": wl_limit, "crush_limit_m": tc.crush_limit,
                 "acceleration_limit_m_s2": tc.acceleration_limit, "acceleration_window_s": tc.acceleration_window,
-                "vehicles": tc.vehicles, "flange_height_m": info.flange_height,
+                "vehicles": tc.vehicles, "crush_reading": tc.crush_reading,
+                "attitude": config.scenario.attitude, "flange_height_m": info.flange_height,
                 "time_step_s": info.time_step, "method": config.integration.method,
                 "fidelity": config.integration.fidelity,
                 "stable_step_s": info.stable_step, "stiffest_element": info.stiffest}

@@ -55,3 +55,28 @@ def test_vss_and_tcss_follow_eq_24_25():
     assert train_collision_state_score([vss, calm]) == pytest.approx(vss - 1 + 10)
     with pytest.raises(ValueError, match="crush_limit = 0"):
         indicator_indices(ind, 0.021, 0.0, 49.0)
+
+
+def test_crush_per_vehicle_sums_to_the_pairs_approach():
+    """Issue 13 item 5: two ends in contact are in series (same force); of the same type and
+    law each takes half the pair's approach, so a vehicle's two shares sum to the approach.
+    The approach reading gives the whole approach to both (one crush counted twice)."""
+    from crash_env.metrics import car_end_crush
+
+    approach = np.array([0.175, 0.04, -0.01])  # heading, A1-A2 (in contact), A2-A3 (apart: a gap)
+    cars = np.array([[0, 4], [1, 0], [2, 1]])
+    per_end, per_vehicle = car_end_crush(approach, cars, 6)
+    assert per_end.sum(axis=1) == pytest.approx([0.175, 0.04, 0.0], abs=0)
+    assert per_end[0].tolist() == [0.0875, 0.0875]
+    # a vehicle's crush is the larger of its two ends' own crush
+    assert per_vehicle.tolist() == [0.0875, 0.02, 0.0, 0.0, 0.0875, 0.0]
+    per_end_a, per_vehicle_a = car_end_crush(approach, cars, 6, "approach")
+    assert per_end_a[:2].tolist() == [[0.175, 0.175], [0.04, 0.04]]
+    assert per_vehicle_a.tolist() == [0.175, 0.04, 0.0, 0.0, 0.175, 0.0]
+    # unequal shares (ends of different laws) still sum to the approach
+    per_end_u, _ = car_end_crush(approach, cars, 6, share_a=np.array([0.3, 0.5, 0.5]))
+    assert per_end_u[0].sum() == pytest.approx(0.175, rel=1e-15)
+    with pytest.raises(ValueError, match="reading = 'pair'"):
+        car_end_crush(approach, cars, 6, "pair")
+    with pytest.raises(ValueError, match="share_a"):
+        car_end_crush(approach, cars, 6, share_a=np.array([1.5, 0.5, 0.5]))

@@ -226,12 +226,17 @@ def test_moving_vehicles_only_setting(small_result):
 
 
 def test_crush_indicator_comes_from_the_car_end_contact(paper_result):
-    """The crush of a vehicle is the largest car-end crush at its ends: equal for the two cars of
-    one interface, and the heading pair crushed more than zero in the paper case."""
+    """The crush of a vehicle is the largest crush of its own two ends (tcss.crush_reading:
+    per_vehicle): half the pair's approach at each interface, the two cars of one interface
+    equal, and the heading pair crushed more than zero in the paper case."""
     h = paper_result.history
     lead = paper_result.vehicle("moving A1").indicators.car_end_crush
     assert lead > 0
-    assert lead == pytest.approx(max(h["heading/end_crush"].max(), h["moving A1-A2/end_crush"].max()), rel=0.02)
+    assert paper_result.settings["crush_reading"] == "per_vehicle"
+    assert lead == pytest.approx(0.5 * max(h["heading/end_crush"].max(), h["moving A1-A2/end_crush"].max()),
+                                 rel=0.02)
+    heading = [dict(v.end_crush)["heading"] for v in paper_result.vehicles if v.index == 0]
+    assert heading[0] == heading[1] and sum(heading) == pytest.approx(h["heading/end_crush"].max(), rel=0.02)
 
 
 # ---- an independent solution ---------------------------------------------------------------------

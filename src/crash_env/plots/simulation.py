@@ -175,21 +175,26 @@ def plot_coupler_forces(result):
 
 def plot_crush(result):
     """Car-end crush over time at every interface (clipped at 0: a negative crush is a gap,
-    shown in the lower panel) with the crush limit ``settings["crush_limit_m"]``."""
+    shown in the lower panel) with the crush limit ``settings["crush_limit_m"]``. With
+    ``crush_reading: per_vehicle`` the upper panel shows each end's own crush (half the pair's
+    approach), the quantity the indicator reads."""
     h, s = result.history, result.settings
     itfs = _interface_names(result)
     limit = float(s["crush_limit_m"])
+    per_end = s.get("crush_reading", "per_vehicle") == "per_vehicle"
+    share = 0.5 if per_end else 1.0
     fig, (ax, axg) = _figure(2, 1, figsize=(10, 7), sharex=True)
     t = h.t
     for k, name in enumerate(itfs):
         c = h[f"{name}/end_crush"]
         style = dict(color=_color(k), ls=_side_style(name), label=name)
-        ax.plot(t, np.clip(c, 0.0, None) * 1e3, lw=1.4, **style)
+        ax.plot(t, share * np.clip(c, 0.0, None) * 1e3, lw=1.4, **style)
         axg.plot(t, np.clip(-c, 0.0, None) * 1e3, lw=1.2, **style)
     ax.axhline(limit * 1e3, color="C3", ls="--", lw=1.0, label=f"limit {limit * 1e3:g} mm")
     ax.set_ylim(bottom=0.0)
-    ax.set_ylabel("car-end crush [mm]")
-    ax.set_title("crush (negative values are a gap: clipped at 0 here)")
+    ax.set_ylabel("crush of each end [mm]" if per_end else "car-end crush (pair's approach) [mm]")
+    ax.set_title("crush of each end, half the pair's approach (a gap is clipped at 0 here)" if per_end
+                 else "crush, the pair's approach (a gap is clipped at 0 here)")
     axg.set_ylim(bottom=0.0)
     axg.set_ylabel("gap between car ends [mm]")
     axg.set_xlabel("time [s]")
