@@ -201,9 +201,13 @@ car_ends:
 scenario:
   impact_speed: 13.333333333333334   # 48 km/h [paper 4.1]
   initial_gap: 0.0              # [assumption] heading couplers touch at t = 0
-  carbody_raise: 0.0            # studies: 0.02 ... 0.08 m [paper 4.1]
-  carbody_pitch: 0.0            # studies: -0.003 ... 0.003 rad [paper 4.1]
-  carbody_yaw: 0.0              # studies: -0.003 ... 0.003 rad [paper 4.1]
+  carbody_raise: 0.0            # studies: 0.02 ... 0.08 m [paper 4.1]; every moving carbody, over its bogies
+  carbody_pitch: 0.0            # studies: -0.003 ... 0.003 rad [paper 4.1]; + lowers the end facing travel
+  carbody_yaw: 0.0              # studies: -0.003 ... 0.003 rad [paper 4.1]; + turns that end to the left
+  attitude: lead                # [assumption] pitch and yaw of the lead carbody about its CG: the attitude the
+                                # colliding end meets, one kink (A1-A2, 13 mm/mrad); carbody: every carbody
+                                # about its own CG (25 mm/mrad at every joint); trainset: one rigid body about
+                                # the lead CG (75 mm/mrad at A4, beyond its stops at 1 mrad)
   end_time: 1.0                 # [assumption] ends earlier once the collision is over
 
 integration:
@@ -222,4 +226,10 @@ tcss:                           # paper Eq. 24-25; limits from EN 15227 [ref REF
   crush_limit: 0.05
   acceleration_limit: 49.03325  # 5 g
   acceleration_window: 0.03
-  vehicles: both                # [assumption] MODEL.md 10: open; both trainsets summed
+  vehicles: both                # [assumption] MODEL.md 10: open. Paper: "vehicles in a trainset"; both identical
+                                # trainsets are the design under test, and only both keeps the score blind to
+                                # which trainset carries the offset (the standing one may be the one overridden).
+                                # moving: the literal reading; docs/VALIDATION.md shows both sums
+  crush_reading: per_vehicle    # [MODEL.md 7] each vehicle's own end: ends in series at one force, same type
+                                # and law, so half the pair's approach each; approach: the whole approach for
+                                # both vehicles (reading before issue 13: one crush counted twice)

@@ -14,9 +14,26 @@ __all__ = ["Scenario", "Integration", "TCSSSettings"]
 class Scenario(Section):
     impact_speed: Positive = field("m/s", "speed of the moving trainset at first contact")
     initial_gap: NonNegative = field("m", "gap between the two heading couplers' faces at t = 0")
-    carbody_raise: Finite = field("m", "initial vertical raise of the moving trainset's carbodies")
-    carbody_pitch: Finite = field("rad", "initial pitch of the moving trainset's carbodies", ge=-0.05, le=0.05)
-    carbody_yaw: Finite = field("rad", "initial yaw of the moving trainset's carbodies", ge=-0.05, le=0.05)
+    carbody_raise: Finite = field(
+        "m", "initial vertical raise of every carbody of the moving trainset over its bogies (held by the "
+        "suspension; whatever scenario.attitude says): the vertical offset between the trainsets (EN 15227 "
+        "scenario 1: 0.04)")
+    carbody_pitch: Finite = field(
+        "rad", "initial pitch of the moving trainset (about the global y axis; positive lowers the carbody end "
+        "facing the direction of travel); which carbodies take it: scenario.attitude", ge=-0.05, le=0.05)
+    carbody_yaw: Finite = field(
+        "rad", "initial yaw of the moving trainset (about the vertical; positive turns the end facing the "
+        "direction of travel to the left); which carbodies take it: scenario.attitude", ge=-0.05, le=0.05)
+    attitude: Literal["lead", "carbody", "trainset"] = field(
+        "", "reading of carbody_pitch and carbody_yaw. lead (default): the lead carbody alone turns about its "
+        "own CG, the attitude the colliding end meets, one kink of the A1-A2 joint (its rear end-plane distance "
+        "x angle); carbody: every moving carbody turns about its own CG (as before issue 13: kinks every joint "
+        "by the sum of the two end distances x angle, 25 mm per mrad on the paper trains); trainset: the whole "
+        "trainset turns as one rigid body about the lead carbody's CG (no kinks; a following carbody is raised "
+        "by pitch x distance and shifted by yaw x distance from that CG, 75 mm per mrad at the fourth car, soon "
+        "beyond its stops)",
+        default="lead",
+    )
     end_time: Positive = field("s", "latest simulated time")
 
 
@@ -53,4 +70,18 @@ class TCSSSettings(Section):
     crush_limit: Positive = field("m", "val_s of car-end crush (EN 15227 survival space: 0.050)")
     acceleration_limit: Positive = field("m/s^2", "val_s of the 30 ms maximum average acceleration (5 g)")
     acceleration_window: Positive = field("s", "averaging window of the acceleration indicator")
-    vehicles: Literal["both", "moving"] = field("", "trainsets whose vehicles are summed into TCSS")
+    vehicles: Literal["both", "moving"] = field(
+        "", "trainsets whose vehicles are summed into TCSS: both (default) or the moving trainset only. The paper "
+        "sums 'the VSS of the individual vehicles in a trainset'; both is the reading kept because the two "
+        "trainsets are identical units of the same design in one collision (EN 15227 scenario 1), and because it "
+        "keeps the score independent of which trainset carries an initial offset: a raise or pitch of the moving "
+        "trainset can damage the standing one (it is the one overridden), which 'moving' would not count",
+        default="both",
+    )
+    crush_reading: Literal["per_vehicle", "approach"] = field(
+        "", "car-end crush indicator of a vehicle: per_vehicle (default): its own end's deformation (two ends in "
+        "contact are in series and carry the same force; ends of the same type and law each take half the pair's "
+        "approach); approach: the pair's whole approach for both vehicles (the reading before issue 13, which "
+        "counts one crush twice)",
+        default="per_vehicle",
+    )

@@ -329,13 +329,28 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
         u[w_z] = uw
         u[body] = np.linalg.solve(Kbb, g[body] - vm.K[np.ix_(body, w_z)] @ uw)
         u_ref[c] = u
-        # attitude offsets of the moving trainset's carbodies, held by a preload
+        # attitude offsets of the moving trainset's carbodies, held by a preload. The raise lifts
+        # every moving carbody over its bogies. Pitch (about global y, + lowers the end facing the
+        # travel direction) and yaw (about z, + turns that end left) by scenario.attitude: "lead"
+        # turns the lead carbody about its own CG; "carbody" every carbody about its own CG;
+        # "trainset" the whole trainset as one rigid body about the lead carbody's CG, so a
+        # following carbody also moves by (0, pitch, yaw) x (its CG - the lead's), small angles:
+        # global dx = pitch dz_cg, dy = yaw dx_cg, dz = -pitch dx_cg (dx_cg < 0 behind the lead).
         du = np.zeros(N_DOF)
         if car.side == "moving":
             sc = config.scenario
             du[dof_index("cb", "z")] = sc.carbody_raise
-            du[dof_index("cb", "pitch")] = car.heading * sc.carbody_pitch
-            du[dof_index("cb", "yaw")] = sc.carbody_yaw
+            if sc.attitude != "lead" or car.index == 0:
+                du[dof_index("cb", "pitch")] = car.heading * sc.carbody_pitch
+                du[dof_index("cb", "yaw")] = sc.carbody_yaw
+            if sc.attitude == "trainset" and car.index > 0 and (sc.carbody_pitch != 0.0 or sc.carbody_yaw != 0.0):
+                lead = next(k for k in cars if k.side == "moving" and k.index == 0)
+                dx_cg = car.cg_x - lead.cg_x
+                dz_cg = (config.car_types[car.car_type].carbody_cg_height
+                         - config.car_types[lead.car_type].carbody_cg_height)
+                du[dof_index("cb", "x")] = car.heading * sc.carbody_pitch * dz_cg
+                du[dof_index("cb", "y")] = car.heading * sc.carbody_yaw * dx_cg
+                du[dof_index("cb", "z")] -= sc.carbody_pitch * dx_cg
         f_const[c] = g + vm.K @ du
         x0[c, :N_DOF] = u + du
         if car.side == "moving":
