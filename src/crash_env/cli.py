@@ -66,9 +66,10 @@ def _add_study_parsers(sub) -> None:
         description="Run one of the paper's studies (each case for both intermediate-coupler overload modes), "
                     "resumable and distributable through an Optuna storage; writes <out>/<study>.csv and "
                     "<out>/<study>.png. Studies: table4, height, pitch, yaw, anticlimber, all (the five), "
-                    "sensitivity (open parameters, one at a time).",
+                    "sensitivity (open parameters, one at a time), en15227 (EN 15227 scenario 1: identical "
+                    "units at 36 km/h, 0 and 40 mm vertical offset, pass or fail per vehicle).",
     )
-    p.add_argument("name", help="table4 | height | pitch | yaw | anticlimber | all | sensitivity")
+    p.add_argument("name", help="table4 | height | pitch | yaw | anticlimber | all | sensitivity | en15227")
     p.add_argument("--config", default="paper", help="base scenario: paper, small or a YAML path (default paper)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
                    help="override one value of the base config (repeatable)")
@@ -80,7 +81,8 @@ def _add_study_parsers(sub) -> None:
                    help="Optuna storage: sqlite:///file.db, postgresql://..., journal:PATH "
                         "(default journal:<out>/studies.journal); share it to spread a study over machines")
     p.add_argument("--modes", default=None, metavar="M[,M]",
-                   help="intermediate-coupler overload modes (default instability,shear; sensitivity: the config's)")
+                   help="intermediate-coupler overload modes (default instability,shear; sensitivity and "
+                        "en15227: the config's)")
     p.add_argument("--no-plots", action="store_true", help="write the CSVs only")
     p.add_argument("--quiet", action="store_true", help="no per-case progress lines")
 

@@ -18,6 +18,10 @@ unless ``modes`` says otherwise):
   of travel, x forward, z up);
 - ``anticlimber``: heading anti-climber steady force 1000 ... 1800 kN in steps of 200;
 - ``all``: the five above;
+- ``en15227``: EN 15227 scenario 1 (not a paper study): the config's identical trainsets at
+  36 km/h, with the 40 mm vertical offset (moving carbodies raised) and without; each vehicle's
+  wheel lift, crush and 30 ms acceleration against the limits, and override at the heading
+  interface (:data:`OVERRIDE_LIMIT`), pass or fail (:func:`en15227_assessment`);
 - ``sensitivity``: the open parameters (MODEL.md "open" items, ``[assumption]`` values of
   configs/paper.yaml), one at a time, low and high around the base config, the base config's
   overload mode only (:data:`SENSITIVITY`), plus diagnostic cases that are not part of the
@@ -58,7 +62,8 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 from .files import atomic_write_bytes
 
 __all__ = ["Case", "Study", "STUDIES", "PAPER_STUDIES", "SENSITIVITY", "MODES", "study_cases",
-           "run_study", "read_csv", "write_csv", "plot_study", "case_row", "CSV_COLUMNS", "StudyError"]
+           "run_study", "read_csv", "write_csv", "plot_study", "case_row", "CSV_COLUMNS", "StudyError",
+           "EN15227_SPEED", "EN15227_OFFSETS", "OVERRIDE_LIMIT", "en15227_assessment"]
 
 MODES = ("instability", "shear")
 _MODE_KEY = "devices.intermediate_coupler.overload"
@@ -220,6 +225,58 @@ def _sensitivity(base, modes) -> list[Case]:
     return out
 
 
+# ---- EN 15227 scenario 1 ---------------------------------------------------------------------------
+#: EN 15227 scenario 1: two identical units, one moving at 36 km/h against the other at rest
+EN15227_SPEED = 10.0
+#: vertical offset of the units for the overriding check (and the level case) [m]
+EN15227_OFFSETS = (0.0, 0.04)
+#: Override [assumption]: the two cab ends at the heading interface move vertically relative to
+#: each other (their offset beyond the initial one, from the "heading/end_dz" history) by more
+#: than this [m]: half of a typical 200 mm toothed anti-climber plate, beyond which the teeth
+#: overlap by less than half and one end rides over the other. The measured offsets are stored,
+#: so a model with the plates' real heights can judge them again.
+OVERRIDE_LIMIT = 0.1
+
+
+def _same_trainsets(base) -> bool:
+    m, st = base.trainsets.moving.cars, base.trainsets.standing.cars
+    return [(c.type, c.reversed) for c in m] == [(c.type, c.reversed) for c in st]
+
+
+def _en15227(base, modes) -> list[Case]:
+    if not _same_trainsets(base):
+        raise StudyError("study en15227: trainsets.moving.cars and trainsets.standing.cars differ (types or "
+                         "orientation); rule: EN 15227 scenario 1 collides two identical units")
+    out = []
+    for mode in modes:
+        for dz in EN15227_OFFSETS:
+            x = round(dz * 1e3, 9)
+            ov = {"scenario.impact_speed": EN15227_SPEED, "scenario.carbody_raise": dz,
+                  "scenario.carbody_pitch": 0.0, "scenario.carbody_yaw": 0.0, **_mode_overrides(mode)}
+            out.append(Case("en15227", f"en15227/{x:g}/{mode}", mode, "scenario.carbody_raise", dz,
+                            f"36 km/h, {x:g} mm offset", ov, x))
+    return out
+
+
+def en15227_assessment(row: Mapping) -> dict:
+    """Pass or fail of one en15227 row (CSV or :func:`case_row`): each vehicle's wheel lift,
+    crush and 30 ms acceleration against the row's limits, and override at the heading
+    interface (:data:`OVERRIDE_LIMIT`). A run that did not end normally fails."""
+    vehicles = json.loads(row.get("vehicles") or "[]")
+    lim = (row.get("wheel_lift_limit_m"), row.get("crush_limit_m"), row.get("acceleration_limit_m_s2"))
+    checks = []
+    for v in vehicles:
+        vals = (v["wheel_lift_m"], v["crush_m"], v["acceleration_m_s2"])
+        ok = [x is not None and m is not None and x <= m for x, m in zip(vals, lim)]  # a missing value fails
+        checks.append({**v, "wheel_lift_ok": ok[0], "crush_ok": ok[1], "acceleration_ok": ok[2], "ok": all(ok)})
+    move = row.get("heading_end_offset_change_m")
+    override = move is None or move > OVERRIDE_LIMIT
+    normal = row.get("status") in ("end_time", "collision_over")
+    return {"vehicles": checks, "override": override, "offset_change_m": move,
+            "offset_max_m": row.get("heading_max_end_offset_m"), "run_ok": normal,
+            "passed": normal and not override and bool(checks) and all(c["ok"] for c in checks)}
+
+
 STUDIES: dict[str, Study] = {s.name: s for s in (
     Study("table4", "Heading collapse-tube schemes (Table 4, ~1.95 MJ each)", "scheme",
           "heading collapse-tube force [kN] (stroke = Table 4)",
@@ -243,6 +300,11 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
           _sweep("anticlimber", "devices.anti_climber.steady_force", (1.0e6, 1.2e6, 1.4e6, 1.6e6, 1.8e6), 1e-3, "kN")),
     Study("sensitivity", "Open parameters, one at a time (low / high around the base config)", "",
           "parameter", "(not a paper study)", _sensitivity, default_modes=("",)),
+    Study("en15227", "EN 15227 scenario 1: identical units at 36 km/h, 0 and 40 mm vertical offset",
+          "scenario.carbody_raise", "vertical offset (moving carbodies raised) [mm]",
+          "(not a paper study) EN 15227 scenario 1: wheel lift at most 75 % of the flange height, no "
+          "overriding; the TCSS limits for crush (50 mm) and acceleration (5 g) as in Eq. 24.",
+          _en15227, default_modes=("",)),
 )}
 PAPER_STUDIES = ("table4", "height", "pitch", "yaw", "anticlimber")
 
@@ -283,12 +345,14 @@ _ENERGY = ("initial_kinetic", "kinetic", "absorbed_couplers", "absorbed_anti_cli
            "dissipated_dampers", "dissipated_creep", "dissipated_friction", "elastic_change")
 CSV_COLUMNS = (
     "study", "case", "mode", "parameter", "value", "label", "x", "scheme", "side", "paper_tcss",
-    "status", "tcss", "tcss_wheel_lift", "tcss_crush", "tcss_acceleration",
+    "status", "tcss", "tcss_both", "tcss_moving", "tcss_wheel_lift", "tcss_crush", "tcss_acceleration",
     "sum_wheel_lift_m", "sum_crush_m", "sum_acceleration_m_s2", "max_wheel_lift_m", "max_wheel_lift_car",
     "lead_moving_wheel_lift_m", "lead_moving_crush_m", "lead_moving_acceleration_m_s2", "lead_moving_vss",
     "lead_standing_wheel_lift_m", "lead_standing_crush_m", "lead_standing_acceleration_m_s2", "lead_standing_vss",
     "lead_moving_max_pitch_rad", "lead_moving_max_rise_m", "lead_moving_lift_time_s",
     "intermediate_coupler_max_force_N", "intermediate_coupler_max_compression_m", "intermediate_overload_force_N",
+    "heading_max_end_offset_m", "heading_end_offset_change_m",
+    "wheel_lift_limit_m", "crush_limit_m", "acceleration_limit_m_s2", "vehicles",
     *(f"energy_{k}_J" for k in _ENERGY), "energy_balance_error",
     "end_time_s", "wall_s", "warnings", "config", "config_hash", "overrides", "note",
 )
@@ -315,6 +379,9 @@ def case_row(case: Case, result, config_name: str, config_hash: str, *,
     summed = [v for v in result.vehicles if v.in_tcss]
     if result.tcss is not None:
         row["tcss"] = _f(result.tcss)
+        # both readings of tcss.vehicles side by side (the config's own is ``tcss``)
+        row["tcss_both"] = _f(10.0 + sum(v.vss for v in result.vehicles))
+        row["tcss_moving"] = _f(10.0 + sum(v.vss for v in result.vehicles if v.side == "moving"))
         for j, k in enumerate(("tcss_wheel_lift", "tcss_crush", "tcss_acceleration")):
             row[k] = _f(sum(_W[j] * v.indices[j] for v in summed))
     row["sum_wheel_lift_m"] = _f(sum(v.indicators.wheel_lift for v in summed))
@@ -331,10 +398,11 @@ def case_row(case: Case, result, config_name: str, config_hash: str, *,
             row[f"lead_{side}_crush_m"] = _f(v.indicators.car_end_crush)
             row[f"lead_{side}_acceleration_m_s2"] = _f(v.indicators.acceleration)
             row[f"lead_{side}_vss"] = _f(v.vss)
+    import numpy as np
+
     h = result.history
     lead = next((v.name for v in result.vehicles if v.side == "moving" and v.index == 0), None)
     if lead is not None and h.t.size:
-        import numpy as np
 
         pitch, lift = h[f"{lead}/pitch"], h[f"{lead}/lift"]
         row["lead_moving_max_pitch_rad"] = _f(pitch[np.argmax(np.abs(pitch))])
@@ -346,6 +414,18 @@ def case_row(case: Case, result, config_name: str, config_hash: str, *,
         row["intermediate_coupler_max_compression_m"] = _f(max(float(h[f"{n}/coupler_compression"].max())
                                                             for n in inner))
     row["intermediate_overload_force_N"] = _f(overload_force)
+    if "heading" in result.interfaces and h.t.size:
+        dz = h["heading/end_dz"]  # standing cab end minus moving cab end [m]
+        row["heading_max_end_offset_m"] = _f(np.max(np.abs(dz)))
+        row["heading_end_offset_change_m"] = _f(np.max(np.abs(dz - dz[0])))
+    st = result.settings
+    row["wheel_lift_limit_m"] = _f(st.get("wheel_lift_limit_m"))
+    row["crush_limit_m"] = _f(st.get("crush_limit_m"))
+    row["acceleration_limit_m_s2"] = _f(st.get("acceleration_limit_m_s2"))
+    row["vehicles"] = json.dumps([{"name": v.name, "side": v.side, "index": v.index,
+                                   "wheel_lift_m": _f(v.indicators.wheel_lift), "crush_m": _f(v.indicators.car_end_crush),
+                                   "acceleration_m_s2": _f(v.indicators.acceleration), "vss": _f(v.vss),
+                                   "in_tcss": v.in_tcss} for v in result.vehicles])
     for k in _ENERGY:
         row[f"energy_{k}_J"] = _f(result.energy.get(k))
     row["energy_balance_error"] = _f(result.energy.get("balance_error"))
@@ -374,7 +454,7 @@ def write_csv(path: str | os.PathLike, rows: Iterable[Mapping]) -> Path:
 
 
 _TEXT = {"study", "case", "mode", "parameter", "label", "side", "status", "max_wheel_lift_car", "warnings", "config",
-         "config_hash", "overrides", "note"}
+         "config_hash", "overrides", "note", "vehicles"}
 _NUMERIC = set(CSV_COLUMNS) - _TEXT
 
 
@@ -630,6 +710,8 @@ def plot_study(name: str, rows: Sequence[Mapping], path: str | os.PathLike) -> P
     path = Path(path)
     if name == "sensitivity":
         return _plot_sensitivity(rows, path)
+    if name == "en15227":
+        return _plot_en15227(rows, path)
     study = STUDIES[name]
     modes = [m for m in MODES if any(r["mode"] == m for r in rows)] or [""]
     fig = Figure(figsize=(5.0 * (1 + len(modes)), 4.6))
@@ -705,6 +787,36 @@ def _plot_sensitivity(rows, path: Path) -> Path:
     ax.set_xlabel("TCSS change from the base config")
     ax.set_title("sensitivity of TCSS to the open parameters (one at a time)", fontsize=10)
     ax.legend(fontsize=7)
+    fig.tight_layout()
+    return _save_fig(fig, path)
+
+
+def _plot_en15227(rows, path: Path) -> Path:
+    """Each vehicle's three indicators against their limits, one bar per offset case."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(13, 4.4))
+    FigureCanvasAgg(fig)
+    panels = (("wheel_lift_m", "wheel_lift_limit_m", 1e3, "wheel lift [mm]"),
+              ("crush_m", "crush_limit_m", 1e3, "car-end crush [mm]"),
+              ("acceleration_m_s2", "acceleration_limit_m_s2", 1 / 9.80665, "30 ms acceleration [g]"))
+    n = max(len(rows), 1)
+    for j, (key, lim_key, scale, label) in enumerate(panels):
+        ax = fig.add_subplot(1, 3, j + 1)
+        names: list[str] = []
+        for i, r in enumerate(rows):
+            vs = json.loads(r.get("vehicles") or "[]")
+            names = names or [v["name"] for v in vs]
+            xs = [k + (i - (n - 1) / 2) * 0.8 / n for k in range(len(vs))]
+            ax.bar(xs, [(v[key] or 0.0) * scale for v in vs], width=0.8 / n, label=f"{r['label']} ({r['status']})")
+            if r.get(lim_key) is not None and i == 0:
+                ax.axhline(r[lim_key] * scale, color="C3", ls="--", lw=1.0, label="limit")
+        ax.set_xticks(range(len(names)))
+        ax.set_xticklabels(names, rotation=45, ha="right", fontsize=7)
+        ax.set_ylabel(label)
+        ax.legend(fontsize=6)
+    fig.suptitle("EN 15227 scenario 1: indicators per vehicle against the limits", fontsize=10)
     fig.tight_layout()
     return _save_fig(fig, path)
 

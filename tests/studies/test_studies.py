@@ -144,5 +144,43 @@ def test_committed_validation_md_is_what_the_command_regenerates():
     committed = (ROOT / "docs" / "VALIDATION.md").read_text(encoding="utf-8")
     assert render(ROOT / "docs" / "validation") == committed, (
         "docs/VALIDATION.md is stale: run `crash-env validate --out docs`")
-    for name in (*PAPER_STUDIES, "sensitivity"):
+    for name in (*PAPER_STUDIES, "sensitivity", "en15227"):
         assert (ROOT / "docs" / "validation" / f"{name}.csv").is_file(), name
+
+
+# ---- EN 15227 scenario 1 (issue 13 item 9) --------------------------------------------------------
+def test_en15227_cases_and_identical_units(paper_config):
+    from crash_env.studies import EN15227_OFFSETS, StudyError
+
+    cases = study_cases("en15227", paper_config)
+    assert [c.value for c in cases] == list(EN15227_OFFSETS) == [0.0, 0.04]
+    for c in cases:
+        assert c.overrides["scenario.impact_speed"] == 10.0  # 36 km/h
+        assert c.overrides["scenario.carbody_pitch"] == 0.0 and c.overrides["scenario.carbody_yaw"] == 0.0
+        assert c.mode == ""  # the config's own overload mode
+    odd = load_config(paper_config, {"trainsets.standing.cars.1.type": "cab_car"})
+    with pytest.raises(StudyError, match="identical units"):
+        study_cases("en15227", odd)
+
+
+def test_en15227_study_runs_and_is_assessed(tmp_path, capsys):
+    from crash_env.studies import OVERRIDE_LIMIT, en15227_assessment
+
+    assert cli.main(["study", "en15227", "--config", str(REDUCED), "--out", str(tmp_path), "--quiet"]) == 0
+    rows = read_csv(tmp_path / "en15227.csv")
+    assert [r["case"] for r in rows] == ["en15227/0/", "en15227/40/"]
+    for r in rows:
+        a = en15227_assessment(r)
+        assert [v["name"] for v in a["vehicles"]] == ["moving A1", "standing A1"]
+        assert r["tcss_both"] == pytest.approx(r["tcss"])  # the config sums both trainsets
+        assert r["tcss_both"] == pytest.approx(10 + sum(x["vss"] for x in a["vehicles"]), rel=1e-12)
+        assert r["tcss_moving"] == pytest.approx(10 + a["vehicles"][0]["vss"], rel=1e-12)
+        v = a["vehicles"][0]
+        assert v["wheel_lift_ok"] == (v["wheel_lift_m"] <= r["wheel_lift_limit_m"])
+        assert a["override"] == (r["heading_end_offset_change_m"] > OVERRIDE_LIMIT)
+        assert a["passed"] == (not a["override"] and all(x["ok"] for x in a["vehicles"]))
+    # the 40 mm case starts with the moving cab end 40 mm up: end_dz = standing - moving
+    assert rows[1]["heading_max_end_offset_m"] >= 0.04 - 1e-9
+    assert (tmp_path / "en15227.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    text = render(tmp_path)
+    assert "## 6. EN 15227 scenario 1" in text and "36 km/h, 40 mm offset" in text
