@@ -207,7 +207,7 @@ scenario:
   attitude: lead                # [assumption] pitch and yaw of the lead carbody about its CG: the attitude the
                                 # colliding end meets, one kink (A1-A2, 13 mm/mrad); carbody: every carbody
                                 # about its own CG (25 mm/mrad at every joint); trainset: one rigid body about
-                                # the lead CG (75 mm/mrad at A4, beyond its stops at 1 mrad)
+                                # the lead CG (77.5 mm/mrad at A4: on its stops from 1 mrad)
   end_time: 1.0                 # [assumption] ends earlier once the collision is over
 
 integration:

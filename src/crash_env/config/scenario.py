@@ -30,8 +30,8 @@ class Scenario(Section):
         "x angle); carbody: every moving carbody turns about its own CG (as before issue 13: kinks every joint "
         "by the sum of the two end distances x angle, 25 mm per mrad on the paper trains); trainset: the whole "
         "trainset turns as one rigid body about the lead carbody's CG (no kinks; a following carbody is raised "
-        "by pitch x distance and shifted by yaw x distance from that CG, 75 mm per mrad at the fourth car, soon "
-        "beyond its stops)",
+        "by pitch x distance and shifted by yaw x distance from that CG, 77.5 mm per mrad at A4 of the paper trains, "
+        "beyond its stops from 1 mrad)",
         default="lead",
     )
     end_time: Positive = field("s", "latest simulated time")
