@@ -8,8 +8,8 @@ when ``sim[S_METHOD]`` says so), without histories, TCSS quantities or failure c
 
 Nothing here is compiled. The work is vectorised where it is:
 
-* vehicles: ``K u`` and ``C v`` of all cars in one batched matrix product each, the stops as
-  batched products with their elongation rows;
+* vehicles: ``K u`` and ``C v`` of all cars in one batched matrix product each, the stops (two
+  clearances, push-only springs going slack) as batched products with their elongation rows;
 * track: rail modal stiffness, pads and sleepers of every car, direction and rail through matrix
   products with ``tr_Ys`` / ``tr_YsT``, the ground as array arithmetic;
 * wheel-rail contact over all wheelsets of all cars at once: mode shapes at the wheel positions
@@ -19,8 +19,9 @@ Nothing here is compiled. The work is vectorised where it is:
   and friction falling with slip speed included) on the compressed array of the contacts that
   are closed, and the forces and moments on the wheelsets and (through the mode shapes) the rails.
 
-The 7 interfaces (couplers, the heading pair in series, anti-climbers with interlock, car ends)
-are a few scalar calls per step with memory and branches, not vectorisable: they run in a Python
+The 7 interfaces (couplers as bars between set-back pivots with swing torques and buckling turn,
+the heading pair in series, anti-climbers with plate window and interlock in series with the
+crush zone, car ends) are a few scalar calls per step with memory and branches, not vectorisable: they run in a Python
 loop over the interfaces and call the INTERPRETED Python versions of the core device laws
 (``crash_env.core.devices.<fn>.py_func``), including the geometry helpers they use
 (``crash_env.core.geometry.<fn>.py_func``: polygon clipping, centroid, shape coefficient). The
@@ -93,8 +94,11 @@ def _vehicle(p, x, v, f):
     fv = p.f_const - ku - cv
     # stops (Eq. 23) on their elongation rows
     el = np.matmul(p.stop_G, xv)[:, :, 0] - p.stop_e0  # (nc, nst)
-    ax = np.abs(el)
-    fs = np.where(ax < p.stop_clear, 0.0, p.stop_k * (ax - p.stop_clear) * np.where(el > 0.0, 1.0, -1.0))
+    cc, ce = p.stop_par[..., 0], p.stop_par[..., 1]  # compression / extension clearances
+    fs = np.where(el > cc, p.stop_k * (el - cc), np.where(el < -ce, p.stop_k * (el + ce), 0.0))
+    # push-only springs: beyond their slack elongation the row's linear spring force is cancelled
+    k_sp, slack = p.stop_par[..., 2], p.stop_par[..., 3]
+    fs = np.where((k_sp > 0.0) & (el < slack), fs - k_sp * (el - slack), fs)
     fv -= np.matmul(fs[:, None, :], p.stop_G)[:, 0, :]
     f[:, :OV] = fv
 
@@ -308,10 +312,12 @@ def _interfaces(p, x, v, ist, f):
     axis = np.zeros(3)
     axis2 = np.zeros(3)
     ceo = np.zeros(dv.CAR_END_NOUT)
+    bout = np.zeros(dv.BAR_NOUT)
     scratch = np.zeros((3, 2 * p.ce_poly.shape[2], 2))
     # carbody displacements from u_ref and velocities as Python floats (scalar code below)
     disp = (x[:, _CB] - p.u_ref[:, _CB]).tolist()
     vel = v[:, _CB].tolist()
+    pitch, yaw = x[:, _CB_PITCH].tolist(), x[:, _CB_YAW].tolist()  # attitudes (not from u_ref)
     heading = p.heading.tolist()
     for k in range(p.if_cars.shape[0]):
         a, b = int(p.if_cars[k, 0]), int(p.if_cars[k, 1])
@@ -321,71 +327,113 @@ def _interfaces(p, x, v, ist, f):
         p0 = p.if_p0[k].tolist()
         cpl = p.cpl_par[k].tolist()  # parameters as Python floats (the laws only read them)
         acp = p.ac_par[k].tolist()
+        heading_if = p.if_kind[k] == 0
 
         def point(kind, e):
             c = a if e == 0 else b
             return _point(ha if e == 0 else hb, r[kind][e], p0[kind][e], disp[c], vel[c])
 
-        # coupler(s)
-        pa, _ = point(0, 0)
-        pb, _ = point(0, 1)
+        # coupler(s): a bar from pivot A to pivot B
+        pa, va = point(0, 0)
+        pb, vb = point(0, 1)
         comp = dv.coupler_axis(pa, pb, p.if_rest[k, 0], axis)
-        if p.if_kind[k] == 0:  # heading pair in series, compression only
-            fc, xa = dv.series_coupler_force(cpl[0], st[S.I_CA:S.I_CA + dv.COUPLER_NSTATE],
-                                             cpl[1], st[S.I_CB:S.I_CB + dv.COUPLER_NSTATE], comp)
+        sc = st[S.I_CA:S.I_CA + dv.COUPLER_NSTATE]
+        cp = cpl[0]
+        if heading_if:  # heading pair in series, compression only; one locked bar while pressed
+            fc, xa = dv.series_coupler_force(cp, sc, cpl[1], st[S.I_CB:S.I_CB + dv.COUPLER_NSTATE], comp)
             fc = max(fc, 0.0)
             st[S.I_XA] = xa
-            ax = axis
+            bar = comp > 0.0 and sc[dv.CS_SHEARED] < 0.5 and st[S.I_CB + dv.CS_SHEARED] < 0.5
         else:
-            sc = st[S.I_CA:S.I_CA + dv.COUPLER_NSTATE]
-            fc = dv.coupler_force(cpl[0], sc, comp)
+            fc = dv.coupler_force(cp, sc, comp)
             st[S.I_XA] = comp
-            if sc[dv.CS_BUCKLED] > 0.5:
-                dv.buckled_axis(axis, cpl[0][dv.CP_ANG], axis2)
-                ax = axis2
-            else:
-                ax = axis
+            bar = sc[dv.CS_SHEARED] < 0.5
         st[S.I_CX] = comp
-        if fc != 0.0:
-            _apply(f, b, hb, *r[0][1], fc * ax[0], fc * ax[1], fc * ax[2])
-            _apply(f, a, ha, *r[0][0], -fc * ax[0], -fc * ax[1], -fc * ax[2])
-        # anti-climbers with their interlock (heading interface)
-        if p.if_kind[k] == 0:
-            pa, _ = point(1, 0)
-            pb, _ = point(1, 1)
-            appr = p.if_rest[k, 1] - (pb[0] - pa[0])
+        ax = axis
+        if bar:
+            dd3 = [pb[i] - pa[i] for i in range(3)]
+            dv3 = [vb[i] - va[i] for i in range(3)]
+            slopes = [-ha * pitch[a], -hb * pitch[b], yaw[a], yaw[b]]
+            srates = [-ha * vel[a][4], -hb * vel[b][4], vel[a][5], vel[b][5]]
+            dv.coupler_bar(cp, dd3, dv3, slopes, srates, p.if_rest[k, 4:8].tolist(), fc, bout)
+            st[S.I_SWE] = bout[dv.BO_E]
+            if sc[dv.CS_BUCKLED] > 0.5 and comp >= sc[dv.CS_DMAX]:
+                if st[S.I_BSIDE] == 0.0:  # the side is chosen once, when it buckles
+                    st[S.I_BSIDE] = dv.buckling_side(cp, bout[dv.BO_PHA], bout[dv.BO_PHB])
+                turn = dv.buckling_turn(cp, st[S.I_BSIDE], bout[dv.BO_PHA], bout[dv.BO_PHB])
+                dv.buckled_axis(axis, turn, axis2)
+                ax = axis2
+            fx = fc * ax[0] + bout[dv.BO_FX]
+            fy = fc * ax[1] + bout[dv.BO_FY]
+            fz = fc * ax[2] + bout[dv.BO_FZ]
+            f[a, _CB_PITCH] += -ha * bout[dv.BO_TA]
+            f[b, _CB_PITCH] += -hb * bout[dv.BO_TB]
+            f[a, _CB_YAW] += bout[dv.BO_SA]
+            f[b, _CB_YAW] += bout[dv.BO_SB]
+        else:
+            st[S.I_SWE] = 0.0  # a bar that came apart releases its swing springs
+            fx, fy, fz = fc * ax[0], fc * ax[1], fc * ax[2]
+        if fx != 0.0 or fy != 0.0 or fz != 0.0:
+            _apply(f, b, hb, *r[0][1], fx, fy, fz)
+            _apply(f, a, ha, *r[0][0], -fx, -fy, -fz)
+        # car ends: approach of the end planes beyond first touch
+        pa, va = point(2, 0)
+        pb, vb = point(2, 1)
+        approach = -(pb[0] - pa[0])
+        dyo = pb[1] - pa[1]
+        dzo = pb[2] - pa[2]
+        evx = -(vb[0] - va[0])
+        vy = vb[1] - va[1]
+        vz = vb[2] - va[2]
+        sce = st[S.I_CE:S.I_CE + dv.CAR_END_NSTATE]
+        # anti-climbers with their interlock (heading interface): plate window, in series with
+        # the crush zone once their stroke is used up
+        fa = 0.0
+        fi = 0.0
+        stack = -1e300
+        if heading_if:
+            pa1, _ = point(1, 0)
+            pb1, _ = point(1, 1)
+            appr = p.if_rest[k, 1] - (pb1[0] - pa1[0])
             sac = st[S.I_AC:S.I_AC + dv.ANTI_CLIMBER_NSTATE]
-            fa = dv.anti_climber_force(acp, sac, appr)
-            dz = pb[2] - pa[2]
+            dz = pb1[2] - pa1[2]
+            if dv.anti_climber_in_window(acp, dz):
+                xb = dv.anti_climber_bottom(acp)
+                stack = appr - xb
+                xcz = max(sce[dv.ES_XMAX], approach, stack, 0.0)
+                xac = min(appr - xcz, xb)
+                fa = dv.anti_climber_force(acp, sac, xac)
+                st[S.I_ACX] = xac
+            else:  # plates apart: unloaded
+                st[S.I_ACX] = sac[dv.AS_DMAX] - sac[dv.AS_FMAX] / acp[dv.AP_KA]
             was = sac[dv.AS_ENGAGED]
             fi = dv.anti_climber_interlock(acp, sac, fa, dz)
             if was > 0.5 and sac[dv.AS_ENGAGED] < 0.5:
                 st[S.I_ILABS] += st[S.I_ILE]
             st[S.I_ILE] = dv.anti_climber_interlock_energy(acp, sac, dz)
-            st[S.I_ACX] = appr
-            if fa != 0.0 or fi != 0.0:
-                _apply(f, b, hb, *r[1][1], fa, 0.0, fi)
-                _apply(f, a, ha, *r[1][0], -fa, 0.0, -fi)
-        # car ends
-        pa, va = point(2, 0)
-        pb, vb = point(2, 1)
-        crush = -(pb[0] - pa[0])
+        # the crush zone is pushed by the end planes or through the solid anti-climbers
+        crush = max(approach, stack)
         st[S.I_EX] = crush
-        sce = st[S.I_CE:S.I_CE + dv.CAR_END_NSTATE]
-        dyo = pb[1] - pa[1]
-        dzo = pb[2] - pa[2]
         if crush > -0.01 or sce[dv.ES_STARTED] > 0.5:
-            vy = vb[1] - va[1]
-            vz = vb[2] - va[2]
             dv.car_end_contact(p.ce_par[k].tolist(), p.ce_poly[k, 0], p.ce_nv[k, 0], p.ce_poly[k, 1], p.ce_nv[k, 1],
-                               dyo, dzo, crush, -(vb[0] - va[0]), vy, vz, sce, scratch, ceo)
-            pn, fy, fz = ceo[dv.EO_P], ceo[dv.EO_FY], ceo[dv.EO_FZ]
-            if pn != 0.0:
+                               dyo, dzo, crush, evx, vy, vz, sce, scratch, ceo)
+            pn = ceo[dv.EO_P]
+            pd = 0.0
+            if stack >= approach:
+                fa = max(fa, pn)
+            else:
+                pd = max(pn - fa, 0.0)
+            if pd > 0.0:
+                g = pd / pn
+                fy, fz = ceo[dv.EO_FY] * g, ceo[dv.EO_FZ] * g
                 zc = p.if_rest[k, 3]
                 cy, cz = ceo[dv.EO_CY], ceo[dv.EO_CZ]
                 rb, ra = r[2][1], r[2][0]
-                _apply(f, b, hb, rb[0], rb[1] + hb * (cy - dyo), rb[2] + (cz - dzo - zc), pn, fy, fz)
-                _apply(f, a, ha, ra[0], ra[1] + ha * cy, ra[2] + (cz - zc), -pn, -fy, -fz)
+                _apply(f, b, hb, rb[0], rb[1] + hb * (cy - dyo), rb[2] + (cz - dzo - zc), pd, fy, fz)
+                _apply(f, a, ha, ra[0], ra[1] + ha * cy, ra[2] + (cz - zc), -pd, -fy, -fz)
+        if heading_if and (fa != 0.0 or fi != 0.0):
+            _apply(f, b, hb, *r[1][1], fa, 0.0, fi)
+            _apply(f, a, ha, *r[1][0], -fa, 0.0, -fi)
 
 
 # ---- the step ---------------------------------------------------------------------------------------------

@@ -2,8 +2,8 @@
 
 The benchmark's speed-up ratio means something only if both compute the same model: on
 configs/small.yaml (4 cars) both integrate 20 steps from the static start and from a state in
-the middle of the crash (couplers, anti-climbers and car ends loaded), and the states agree to
-round-off. Timing is the benchmark's business, not asserted here.
+the middle of the crash (at 25 m/s: couplers, anti-climbers and car ends loaded), and the states
+agree to round-off. Timing is the benchmark's business, not asserted here.
 """
 
 from __future__ import annotations
@@ -36,11 +36,19 @@ def small():
 
 
 @pytest.fixture(scope="module")
-def mid_crash(small):
-    """State after 3500 compiled steps: heading couplers and anti-climbers loaded, the
-    intermediate car ends in contact."""
-    p, info = small
-    x, v, ist, status = compiled_run(p, info.x0, info.v0, 3500)
+def fast():
+    """configs/small.yaml at 25 m/s: with the coupler bars and the anti-climbers in series with
+    the crush zone, the 48 km/h case closes no car end within its 0.3 s (nor later), and the
+    comparison must cover the car-end law."""
+    return pack(crash_env.load_config(SMALL, ["scenario.impact_speed=25"]))
+
+
+@pytest.fixture(scope="module")
+def mid_crash(fast):
+    """State after 2000 compiled steps of the 25 m/s case: heading couplers compressed, the
+    anti-climbers at the bottom of their stroke and the heading car ends crushing through them."""
+    p, info = fast
+    x, v, ist, status = compiled_run(p, info.x0, info.v0, 2000)
     assert status == S.ST_END_TIME
     return x, v, ist
 
@@ -60,8 +68,8 @@ def test_static_start_agrees(small):
     _agree(p, info.x0, info.v0, None)
 
 
-def test_mid_crash_agrees(small, mid_crash):
-    p, _ = small
+def test_mid_crash_agrees(fast, mid_crash):
+    p, _ = fast
     x, v, ist = mid_crash
     _, _, ic = _agree(p, x, v, ist)
     # the comparison covered the devices' nonlinear ranges
@@ -69,17 +77,17 @@ def test_mid_crash_agrees(small, mid_crash):
     assert np.any(ic[:, S.I_CE + dv.ES_STARTED] > 0.5)
 
 
-def test_predictor_corrector_agrees(small, mid_crash):
-    p, _ = small
+def test_predictor_corrector_agrees(fast, mid_crash):
+    p, _ = fast
     sim = p.sim.copy()
     sim[S.S_METHOD] = 1.0
     x, v, ist = mid_crash
     _agree(p._replace(sim=sim), x, v, ist, n=10)
 
 
-def test_forces_agree_with_the_kernel(small, mid_crash):
+def test_forces_agree_with_the_kernel(fast, mid_crash):
     """One force evaluation against core.simulation.forces itself (same device memory after)."""
-    p, _ = small
+    p, _ = fast
     x, v, ist = mid_crash
     nc, ni = x.shape[0], p.if_cars.shape[0]
     f = np.zeros_like(x)
