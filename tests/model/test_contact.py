@@ -88,19 +88,9 @@ def test_rolling_radius_difference_grows_and_jumps_at_flange_clearance(s1002_uic
     assert steps[k] > 0.001  # S1002 jumps by more than 1 mm of radius onto its flange root
 
 
-def test_equivalent_conicity_s1002_uic60_in_published_range(s1002_uic60):
-    # Range for S1002 / UIC60 1:40, 1435 mm gauge, 1360 mm back-to-back at 3 mm amplitude:
-    # about 0.15-0.20, recalled from the EN 15302 / UIC 519 literature [R], NOT verified. A search
-    # of the stored public corpora (pages, docs, code, issues; queries on S1002/UIC60/60E1, 1:40,
-    # EN 15302, UIC 519, Polach, the Manchester benchmark, GENSYS KPF) found no citable value for
-    # this pair and these conditions; the band is the recalled range, not widened. The value is
-    # very sensitive to the gauge (ours: 0.179 at 1435 mm, 0.145 at 1437 mm, 0.073 at 1440 mm), so
-    # a published number is only comparable with its stated gauge and back-to-back distance.
-    gamma = C.conicity_of(s1002_uic60, 0.003)
-    assert 0.15 < gamma < 0.20
-    # a pure cone of conicity g gives exactly g (the method itself)
-    cone_y = np.linspace(-0.01, 0.01, 5)
-    assert np.trapezoid(np.interp(0.003 * np.sin(t := np.linspace(0, 2 * np.pi, 2001)), cone_y, 2 * 0.05 * cone_y) * np.sin(t), t) / (2 * np.pi * 0.003) == pytest.approx(0.05, rel=1e-6)
+# The recalled S1002 / UIC60 1:40 conicity band (0.15-0.20, no citable source) is replaced by
+# the cited benchmark checks of tests/model/test_wheel_rail_benchmarks.py (EN 15302 Annexes D-F,
+# Manchester contact benchmark).
 
 
 def _knife_edge_rail(crown_radius=0.005, gauge_depth=0.014):
@@ -128,14 +118,16 @@ def test_coned_wheels_on_knife_edge_rails_analytic_conicity(cant, amplitude):
     # give delta_r = 2 lam y / (1 - lam r0 / b), linear in y: the equivalent conicity is
     # lam / (1 - lam r0 / b) at every amplitude (3.2 % above lam for lam = 0.05, r0 = 0.46 m).
     # Neglected: the 5 mm crown radius R_r (it adds R_r phi to the shift, R_r / r0 = 1 % of the
-    # 3.2 % correction, 3e-4) and cos(phi) - 1 ~ 1e-5; hence rel = 1e-3.
+    # 3.2 % correction, 3e-4) and cos(phi) - 1 ~ 1e-5; hence rel = 1e-3. At zero roll (the EN
+    # 15302 convention, the default) the contact moves by y alone: exactly lam.
     lam, r0 = 0.05, 0.46
     s = np.linspace(-0.070, 0.060, 1301)
     wheel = P.WheelProfile("cone 1:20", s, -lam * s, back_face=-0.070)
     geo = C._geometry(wheel, _knife_edge_rail(), r0, 1.360, 1.435, cant, "worn", 8.0e10, 0.28)
     b = float(geo.rail_y[0][np.argmax(geo.rail_z[0])])  # rail tip, left rail
     expected = lam / (1.0 - lam * r0 / b)
-    assert C.conicity_of(geo, amplitude) == pytest.approx(expected, rel=1e-3)
+    assert C.conicity_of(geo, amplitude, solve_roll=True) == pytest.approx(expected, rel=1e-3)
+    assert C.conicity_of(geo, amplitude) == pytest.approx(lam, rel=1e-6)
 
 
 def test_equivalent_conicity_api(paper_config):

@@ -38,6 +38,7 @@ __all__ = [
     "rolling_radius_difference",
     "equivalent_conicity",
     "conicity_of",
+    "conicity_from_delta_r",
     "hertz_constant",
     "kalker_coefficients",
     "hertz_ellipse",
@@ -416,11 +417,22 @@ def _wheel_min(geo, side, y, roll):
     return c[k]
 
 
-def rolling_radius_difference(geo: ContactGeometry, y):
-    """Quasi-static contact of a wheelset (no yaw) on rigid rails, both wheels touching.
+def _touching(c):
+    """The touching candidate (least gap) of trace_contact output (n, 2, N_Q) -> (n, N_Q)."""
+    k = np.argmin(c[:, :, Q.GAP], axis=1)
+    return c[np.arange(c.shape[0]), k]
 
-    For each lateral shift y (n,) [m] the roll is solved so that both wheels have the same
-    least gap. Returns a dict of arrays (n,): ``roll`` [rad], ``delta_r`` = r_left - r_right [m],
+
+def rolling_radius_difference(geo: ContactGeometry, y, solve_roll: bool = True):
+    """Quasi-static contact of a wheelset (no yaw) on rigid rails.
+
+    ``solve_roll`` True: for each lateral shift y (n,) [m] the roll is solved so that both wheels
+    have the same least gap (the wheelset rests on both rails). False: the wheelset is shifted at
+    zero roll and each wheel's contact is its own least-gap point (the convention of the EN 15302
+    Annex E reference Delta r functions: their cone cases give Delta r = 2 tan(gamma) y exactly,
+    which only the zero-roll geometry does; tests/model/test_wheel_rail_benchmarks.py).
+
+    Returns a dict of arrays (n,): ``roll`` [rad], ``delta_r`` = r_left - r_right [m],
     ``angle_left``, ``angle_right`` [rad], ``y_left``, ``y_right`` (contact y in the track frame)
     [m], ``s_left``, ``s_right`` [m], ``flange_left``, ``flange_right`` (True where the
     touching point is the flange candidate).
@@ -428,45 +440,116 @@ def rolling_radius_difference(geo: ContactGeometry, y):
     from scipy.optimize import brentq
 
     y = np.atleast_1d(np.asarray(y, dtype=float))
+    if not solve_roll:
+        cl, cr = _touching(trace_contact(geo, 0, y)), _touching(trace_contact(geo, 1, y))
+        rows = zip(np.zeros(y.size), cl, cr)
+    else:
+        rows = []
+        for yj in y:
+            fun = lambda phi: _wheel_min(geo, 0, yj, phi)[Q.GAP] - _wheel_min(geo, 1, yj, phi)[Q.GAP]  # noqa: E731,B023
+            phi = brentq(fun, -0.05, 0.05, xtol=1e-12)
+            rows.append((phi, _wheel_min(geo, 0, yj, phi), _wheel_min(geo, 1, yj, phi)))
     out = {k: np.empty(y.size) for k in ("roll", "delta_r", "angle_left", "angle_right", "y_left", "y_right", "s_left", "s_right")}
     fl, fr = np.zeros(y.size, bool), np.zeros(y.size, bool)
-    for j, yj in enumerate(y):
-        fun = lambda phi: _wheel_min(geo, 0, yj, phi)[Q.GAP] - _wheel_min(geo, 1, yj, phi)[Q.GAP]  # noqa: E731
-        phi = brentq(fun, -0.05, 0.05, xtol=1e-12)
-        cl, cr = _wheel_min(geo, 0, yj, phi), _wheel_min(geo, 1, yj, phi)
+    for j, (phi, cl, cr) in enumerate(rows):
         out["roll"][j] = phi
         out["delta_r"][j] = cl[Q.RADIUS] - cr[Q.RADIUS]
         out["angle_left"][j], out["angle_right"][j] = cl[Q.ANGLE], cr[Q.ANGLE]
-        out["y_left"][j], out["y_right"][j] = yj + cl[Q.DY], yj + cr[Q.DY]
+        out["y_left"][j], out["y_right"][j] = y[j] + cl[Q.DY], y[j] + cr[Q.DY]
         out["s_left"][j], out["s_right"][j] = cl[Q.S], cr[Q.S]
         fl[j], fr[j] = cl[Q.S] < geo.s_split, cr[Q.S] < geo.s_split
     out["flange_left"], out["flange_right"] = fl, fr
     return out
 
 
-def equivalent_conicity(config, amplitude: float = 0.003, bogie_type_name: str | None = None) -> float:
-    """Equivalent conicity [-] of the config's wheel-rail pair for the lateral amplitude [m].
-
-    EN 15302 style, linear regression of the rolling-radius-difference function over a
-    harmonic lateral motion y = amplitude sin(theta) (EN 15302 Annex C; equal to the first
-    harmonic): tan(gamma_e) = 1/(2 pi amplitude) * integral_0^2pi delta_r(amplitude sin theta)
-    sin theta d theta. Uses the wheel radius of ``bogie_type_name`` (default: the first
-    bogie type of the config).
+def equivalent_conicity(config, amplitude: float = 0.003, bogie_type_name: str | None = None,
+                        solve_roll: bool = False) -> float:
+    """Equivalent conicity [-] of the config's wheel-rail pair for the lateral amplitude [m],
+    by the EN 15302 method (:func:`conicity_from_delta_r`) from the rolling-radius difference
+    at zero roll (the standard's reference convention; ``solve_roll`` True: the wheelset
+    resting on both rails, see :func:`rolling_radius_difference`). Uses the wheel radius of
+    ``bogie_type_name`` (default: the first bogie type of the config).
     """
-    if not (0.0 < amplitude <= 0.015):
-        raise ValueError(f"amplitude = {amplitude} m: must satisfy 0 < amplitude <= 0.015 m")
+    if not (0.0 < amplitude <= 0.012):
+        raise ValueError(f"amplitude = {amplitude} m: must satisfy 0 < amplitude <= 0.012 m")
     name = bogie_type_name or next(iter(config.bogie_types))
     geo = contact_geometry(config, name)
-    return conicity_of(geo, amplitude)
+    return conicity_of(geo, amplitude, solve_roll=solve_roll)
 
 
-def conicity_of(geo: ContactGeometry, amplitude: float, n: int = 41) -> float:
-    """Equivalent conicity of ``geo`` at ``amplitude`` [m] (see :func:`equivalent_conicity`).
-    delta_r is evaluated at n shifts in [0, amplitude] and mirrored (delta_r is odd)."""
-    yy = np.linspace(0.0, amplitude, n)
-    dr = rolling_radius_difference(geo, yy)["delta_r"]
-    y_full = np.concatenate([-yy[:0:-1], yy])
-    dr_full = np.concatenate([-dr[:0:-1], dr])
-    theta = np.linspace(0.0, 2.0 * np.pi, 2001)
-    vals = np.interp(amplitude * np.sin(theta), y_full, dr_full) * np.sin(theta)
-    return float(np.trapezoid(vals, theta) / (2.0 * np.pi * amplitude))
+def conicity_of(geo: ContactGeometry, amplitude, solve_roll: bool = False, step: float = 5e-5):
+    """Equivalent conicity of ``geo`` at ``amplitude`` [m] (a float or an array; see
+    :func:`equivalent_conicity`). Delta r is evaluated on both sides (asymmetric pairs shift
+    the centre of the oscillation) every ``step`` over +-(largest amplitude + 3 mm), at most
+    +-15 mm; nan where the oscillation would leave that range."""
+    amps = np.atleast_1d(np.asarray(amplitude, dtype=float))
+    y_max = min(float(amps.max()) + 0.003, 0.015)
+    n = int(round(y_max / step))
+    yy = np.arange(-n, n + 1) * step
+    dr = rolling_radius_difference(geo, yy, solve_roll=solve_roll)["delta_r"]
+    out = np.array([conicity_from_delta_r(yy, dr, a) for a in amps])
+    return float(out[0]) if np.ndim(amplitude) == 0 else out
+
+
+def _potential(y, dr, x):
+    """V(x) = integral of the piecewise-linear Delta r from y[0] to x (exact)."""
+    h = np.diff(y)
+    v = np.concatenate([[0.0], np.cumsum(0.5 * (dr[1:] + dr[:-1]) * h)])
+    k = np.clip(np.searchsorted(y, x, side="right") - 1, 0, y.size - 2)
+    t = x - y[k]
+    return v[k] + dr[k] * t + 0.5 * (dr[k + 1] - dr[k]) / h[k] * t * t
+
+
+def conicity_from_delta_r(y, dr, amplitude: float, n: int = 4000) -> float:
+    """Equivalent conicity tan(gamma_e) [-] from a rolling-radius-difference function, by the
+    EN 15302 (2008, clause 6 / UIC 519) definition: the cone whose kinematic (Klingel) wavelength
+    equals that of the free wheelset oscillation y'' + Delta r(y) / (2 e r0) = 0 at the amplitude.
+
+    ``y`` (n,) increasing lateral shifts [m or mm], ``dr`` (n,) Delta r = r_left - r_right [same
+    unit], linear between the points; ``amplitude``: half the peak-to-peak lateral motion [same
+    unit]. The motion runs between turning points y1 < y2, y2 - y1 = 2 amplitude, of equal
+    potential V = integral Delta r dy (for an asymmetric pair its centre is not 0); the half
+    wavelength is sqrt(e r0) * I with I = integral_{y1}^{y2} dy / sqrt(V(y2) - V(y)), and a cone
+    (Delta r = 2 tan(gamma) y) has I = pi / sqrt(tan(gamma)), so tan(gamma_e) = pi^2 / I^2
+    (e and r0 drop out). I is integrated with y = m + amplitude cos(theta) (no end
+    singularity), ``n`` midpoints. Returns nan when no turning points lie within ``y``.
+    """
+    from scipy.optimize import brentq
+
+    y = np.asarray(y, dtype=float)
+    dr = np.asarray(dr, dtype=float)
+    a = float(amplitude)
+    if a <= 0.0:
+        raise ValueError(f"amplitude = {a}: must be positive")
+    lo, hi = y[0] + 2.0 * a, y[-1]
+    if lo >= hi:
+        return float("nan")
+    # equilibrium: the zero of Delta r (the middle of a run of exact zeros, as for a wheel whose
+    # tread has a flat part); the oscillation whose centre is nearest to it is taken
+    zeros = y[dr == 0.0]
+    if zeros.size:
+        y_eq = 0.5 * (zeros.min() + zeros.max())
+    else:
+        up = np.nonzero((dr[:-1] < 0.0) & (dr[1:] > 0.0))[0]
+        if up.size == 0:
+            return float("nan")
+        j = int(up[0])
+        y_eq = y[j] - dr[j] * (y[j + 1] - y[j]) / (dr[j + 1] - dr[j])
+    grid = np.linspace(lo, hi, max(int((hi - lo) / (y[1] - y[0])) * 4, 8) + 1)
+    f = _potential(y, dr, grid) - _potential(y, dr, grid - 2.0 * a)
+    fun = lambda x: float(_potential(y, dr, x) - _potential(y, dr, x - 2.0 * a))  # noqa: E731
+    roots = [float(x) for x in grid[f == 0.0]]
+    if lo <= y_eq + a <= hi and fun(y_eq + a) == 0.0:
+        roots.append(y_eq + a)
+    for k in np.nonzero((f[:-1] < 0.0) & (f[1:] > 0.0))[0]:
+        roots.append(brentq(fun, grid[k], grid[k + 1], xtol=1e-12 * a))
+    if not roots:
+        return float("nan")
+    y2 = min(roots, key=lambda r: abs(r - a - y_eq))
+    m = y2 - a
+    theta = (np.arange(n) + 0.5) * (np.pi / n)
+    g = _potential(y, dr, np.array(y2)) - _potential(y, dr, m + a * np.cos(theta))
+    if not np.any(g > 0.0):
+        return 0.0
+    integral = float(np.sum(a * np.sin(theta) / np.sqrt(np.maximum(g, 1e-300)))) * (np.pi / n)
+    return float(np.pi**2 / integral**2)

@@ -11,9 +11,21 @@ Two kinds of profile, both sampled on a fine, strictly increasing lateral grid:
   negative below, in the rail's own (un-canted) frame. The rail is canted and placed at the
   track gauge by :mod:`crash_env.model.contact`.
 
-Profiles named in a config: wheels ``S1002``, ``S1002CN``; rails ``UIC60``, ``CHN60``; any other
-value is read as the path of a two-column text file (lateral, vertical, in mm; same conventions
-as above; ``#`` starts a comment; comma or white space separates the columns).
+Profiles named in a config: wheels ``S1002``, ``S1002CN``; rails ``UIC60``, ``CHN60``, ``60N``; any
+other value is read as the path of a profile file (lateral, vertical, in mm):
+
+* a two-column text file (``#`` starts a comment; comma or white space separates the columns), or
+* a SIMPACK profile (``.prw`` wheel, ``.prr`` rail, or any file with a ``point.begin`` ...
+  ``point.end`` block): rows ``y z [weight]``, ``!`` starts a comment, the length unit from
+  ``units.len.f`` (1000: mm).
+
+The orientation of a file is taken from its shape, so files in the EN 15302 / SIMPACK
+conventions (vertical axis down, or lateral axis toward the flange) load unchanged: a wheel is
+turned so that its flange tip (the point farthest from the median height) is positive and on the
+negative-S side, a rail so that its crown is up (its two ends lie below it). A rail file's
+lateral axis must point toward the field side (its gauge face at negative u), as in the EN 15302
+and Manchester benchmark files; a rail file already inclined is used with ``track.rail_cant: 0``.
+A wheel file's S = 0 must be the nominal rolling circle; its back face is its first point.
 """
 
 from __future__ import annotations
@@ -35,6 +47,7 @@ __all__ = [
     "s1002cn",
     "uic60",
     "chn60",
+    "rail_60n",
     "load_profile_file",
     "wheel_profile",
     "rail_profile",
@@ -137,25 +150,14 @@ def s1002() -> WheelProfile:
     return WheelProfile("S1002", s * 1e-3, s1002_height(s) * 1e-3, back_face=-0.070)
 
 
-#: S1002CN: S1002 with a 32 mm flange thickness [REFERENCES.md 2.4]. [assumption] The exact
-#: EN 13715 / TB construction was not at hand: the 0.5 mm thinner flange is made by a smooth (C1)
-#: remapping of S that keeps the back face (S = -70 mm), the flange height and the tread
-#: (S >= -10 mm), and moves the flange face at the gauge point (10 mm above the rolling circle)
-#: 0.5 mm toward the back face.
-_S1002CN_THINNING_MM = 0.5
-_S_FACE_MM, _S_TREAD_MM = -38.0, -10.0
-
-
 def s1002cn() -> WheelProfile:
-    """S1002CN wheel: S1002 with a 32 mm flange thickness (flange height 28 mm)."""
-    s = _grid(-70.0, 60.0)
-    bump = np.zeros_like(s)
-    m1 = s <= _S_FACE_MM
-    bump[m1] = 0.5 * (1.0 - np.cos(np.pi * (s[m1] + 70.0) / (_S_FACE_MM + 70.0)))
-    m2 = (s > _S_FACE_MM) & (s < _S_TREAD_MM)
-    bump[m2] = 0.5 * (1.0 + np.cos(np.pi * (s[m2] - _S_FACE_MM) / (_S_TREAD_MM - _S_FACE_MM)))
-    src = s + _S1002CN_THINNING_MM * bump
-    return WheelProfile("S1002CN", s * 1e-3, s1002_height(src) * 1e-3, back_face=-0.070)
+    """S1002CN wheel, taken as S1002 (flange thickness 32.5 mm, height 28 mm).
+
+    No definition of S1002CN was found (REFERENCES.md 2.4 recalls "S1002 with a 32 mm flange",
+    unverified); in a public Chinese dataset the profile file named S1002CN equals S1002 within
+    0.004 mm (tests/data/wheel_rail/README.md), so S1002CN is S1002 here, under its own name."""
+    w = s1002()
+    return WheelProfile("S1002CN", w.lateral, w.height, back_face=w.back_face)
 
 
 # ---- UIC60 (60E1) rail head, REFERENCES.md 2.5 ------------------------------------------------------
@@ -193,60 +195,128 @@ def uic60() -> RailProfile:
 
 
 def chn60() -> RailProfile:
-    """CHN60 rail head. [assumption] Not found in a public source (REFERENCES.md 2.6): the UIC60
-    construction (R300, R80, R13, 1:20 flank) widened to the 73 mm CHN60 head: the flank starts at
-    36.5 mm and the R80/R13 break point (half-width 26.6235 mm) is placed so that the R13 arc
-    spans the same angle as on UIC60 (the flank keeps its 1:20 slope); gauge
-    measured 16 mm below the running surface (Chinese practice, recalled)."""
+    """CHN60 rail head: an APPROXIMATION. No public CHN60 arc geometry was found (REFERENCES.md
+    2.6): this is the UIC60 construction (R300, R80, R13, 1:20 flank) widened to the recalled
+    73 mm CHN60 head: the flank starts at 36.5 mm and the R80/R13 break point (half-width
+    26.6235 mm) is placed so that the R13 arc spans the same angle as on UIC60 (the flank keeps
+    its 1:20 slope); gauge measured 16 mm below the running surface (Chinese practice, recalled).
+    Prefer ``60N`` (built from a public coordinate file) for Chinese high-speed track."""
     return _rail_head("CHN60", 20.456 / 2, 26.62351492537313, 73.000 / 2, 0.016)
 
 
+#: Chinese 60N rail head [mm]: (end |u|, radius, centre |u|, centre depth below the crown) of each
+#: arc, from a circle fit, segment by segment, of a public coordinate file of the 60N head
+#: (tests/data/wheel_rail/README.md); not checked against the TB/T 3276 drawing.
+_60N_ARCS = ((9.00, 200.0, 0.0, 200.0), (25.53, 60.0, 6.300, 60.142), (34.42, 16.0, 20.405, 18.464),
+             (35.40, 8.0, 27.410, 14.599))
+
+
+def rail_60n() -> RailProfile:
+    """Chinese 60N rail head (the reprofiled 60 kg/m head of Chinese high-speed lines): crown
+    R200 to |u| = 9.00 mm, R60 to 25.53 mm, R16 to 34.42 mm, R8 to 35.40 mm, then a straight 1:20
+    flank; derived from a public coordinate file by circle fits (see ``_60N_ARCS``), not from the
+    TB/T drawing. Gauge measured 16 mm below the running surface, as for ``CHN60`` (Chinese
+    practice, recalled [assumption])."""
+    step = SAMPLE_STEP * 1e3
+    u = np.arange(0.0, _60N_ARCS[-1][0], step)
+    depth = np.empty_like(u)
+    lo = 0.0
+    for hi, r, cu, cd in _60N_ARCS:
+        m = (u >= lo) & (u <= hi)
+        depth[m] = cd - np.sqrt(np.maximum(r * r - (u[m] - cu) ** 2, 0.0))
+        lo = hi
+    hi, r, cu, cd = _60N_ARCS[-1]
+    d_end = cd - math.sqrt(r * r - (hi - cu) ** 2)
+    t = np.linspace(0.0, 40.0, 401)  # the 1:20 flank, 40 mm down
+    u = np.concatenate([u, hi + t / 20.0])
+    depth = np.concatenate([depth, d_end + t])
+    uu = np.concatenate([-u[:0:-1], u])
+    dd = np.concatenate([depth[:0:-1], depth])
+    return RailProfile("60N", uu * 1e-3, -(dd - dd.min()) * 1e-3, 0.016)
+
+
 WHEEL_PROFILES = {"S1002": s1002, "S1002CN": s1002cn}
-RAIL_PROFILES = {"UIC60": uic60, "CHN60": chn60}
+RAIL_PROFILES = {"UIC60": uic60, "CHN60": chn60, "60N": rail_60n}
 
 
 # ---- profile files ---------------------------------------------------------------------------------
 
 
+def _is_simpack(p: Path, lines: list[str]) -> bool:
+    return p.suffix.lower() in (".prw", ".prr") or any(ln.strip().startswith("point.begin") for ln in lines)
+
+
+def _parse_rows(p: Path, numbered, comment: str, max_cols: int):
+    """(y, z) rows of ``numbered`` (line number, text) pairs; ProfileError naming file and line."""
+    rows: list[tuple[float, float]] = []
+    lines: list[int] = []
+    want = "2 columns (lateral, vertical)" if max_cols == 2 else "2 or 3 columns (y, z[, weight])"
+    for lineno, raw in numbered:
+        text = raw.split(comment, 1)[0].replace(",", " ").strip()
+        if not text:
+            continue
+        parts = text.split()
+        if not 2 <= len(parts) <= max_cols:
+            raise ProfileError(f"{p}: line {lineno}: expected {want}, got {len(parts)}: {raw.strip()!r}")
+        try:
+            vals = [float(v) for v in parts]
+        except ValueError:
+            raise ProfileError(f"{p}: line {lineno}: not a number: {raw.strip()!r}") from None
+        if not all(math.isfinite(v) for v in vals):
+            raise ProfileError(f"{p}: line {lineno}: values must be finite, got {raw.strip()!r}")
+        if rows and vals[0] == rows[-1][0]:
+            raise ProfileError(
+                f"{p}: line {lineno}: lateral value {vals[0]} repeats line {lines[-1]} (the profile must be "
+                "single-valued in the lateral coordinate)"
+            )
+        if len(rows) >= 2 and (vals[0] - rows[-1][0]) * (rows[-1][0] - rows[-2][0]) < 0:
+            raise ProfileError(
+                f"{p}: line {lineno}: lateral values must be monotonic (increasing or decreasing), got "
+                f"{vals[0]} after {rows[-1][0]} (line {lines[-1]})"
+            )
+        rows.append((vals[0], vals[1]))
+        lines.append(lineno)
+    return rows
+
+
 def load_profile_file(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Read a two-column profile file (lateral, vertical, in mm) and return both columns in m.
+    """Read a profile file (two-column text or SIMPACK .prw/.prr, see the module docstring) and
+    return (lateral, vertical) in m as in the file, sorted by increasing lateral coordinate
+    (orientation is fixed by :func:`wheel_profile` / :func:`rail_profile`).
 
     Raises :class:`ProfileError` naming the file, the line and what is wrong: missing file,
-    a line without exactly two numbers, a non-finite value, lateral values not strictly
-    increasing, fewer than 4 points.
+    a line without two numbers, a non-finite value, lateral values not strictly monotonic,
+    fewer than 4 points, a SIMPACK file without its ``point.begin`` / ``point.end`` block.
     """
     p = Path(path)
     if not p.is_file():
         raise ProfileError(f"profile file {str(p)!r} does not exist (a profile is a known name or a file)")
-    rows: list[tuple[float, float]] = []
-    last_line = 0
-    with p.open("r", encoding="utf-8") as fh:
-        for lineno, raw in enumerate(fh, start=1):
-            text = raw.split("#", 1)[0].replace(",", " ").strip()
-            if not text:
-                continue
-            parts = text.split()
-            if len(parts) != 2:
-                raise ProfileError(
-                    f"{p}: line {lineno}: expected 2 columns (lateral, vertical in mm), got "
-                    f"{len(parts)}: {raw.strip()!r}"
-                )
-            try:
-                y, z = float(parts[0]), float(parts[1])
-            except ValueError:
-                raise ProfileError(f"{p}: line {lineno}: not a number: {raw.strip()!r}") from None
-            if not (math.isfinite(y) and math.isfinite(z)):
-                raise ProfileError(f"{p}: line {lineno}: values must be finite, got {raw.strip()!r}")
-            if rows and y <= rows[-1][0]:
-                raise ProfileError(
-                    f"{p}: line {lineno}: lateral values must increase strictly, got {y} mm after "
-                    f"{rows[-1][0]} mm (line {last_line})"
-                )
-            rows.append((y, z))
-            last_line = lineno
+    try:
+        lines = p.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        raise ProfileError(f"{p}: not a text file ({exc})") from None
+    scale = 1e-3
+    if _is_simpack(p, lines):
+        begin = [i for i, ln in enumerate(lines) if ln.split("!", 1)[0].strip() == "point.begin"]
+        end = [i for i, ln in enumerate(lines) if ln.split("!", 1)[0].strip() == "point.end"]
+        if not begin or not end or end[0] < begin[0]:
+            raise ProfileError(f"{p}: SIMPACK profile without a 'point.begin' ... 'point.end' block")
+        for i, ln in enumerate(lines[: begin[0]]):
+            key, _, val = ln.split("!", 1)[0].partition("=")
+            if key.strip() == "units.len.f":
+                try:
+                    scale = 1.0 / float(val)
+                except ValueError:
+                    raise ProfileError(f"{p}: line {i + 1}: units.len.f is not a number: {ln.strip()!r}") from None
+        numbered = ((i + 1, lines[i]) for i in range(begin[0] + 1, end[0]))
+        rows = _parse_rows(p, numbered, "!", 3)
+    else:
+        rows = _parse_rows(p, enumerate(lines, start=1), "#", 2)
     if len(rows) < 4:
         raise ProfileError(f"{p}: needs at least 4 points, got {len(rows)}")
-    a = np.asarray(rows) * 1e-3
+    a = np.asarray(rows) * scale
+    if a[-1, 0] < a[0, 0]:
+        a = a[::-1]
     return a[:, 0].copy(), a[:, 1].copy()
 
 
@@ -266,6 +336,26 @@ def _near(name: str, known) -> str:
     return f"{hint}known names: {', '.join(sorted(known))}, or the path of a two-column file (mm)"
 
 
+def _orient_wheel(y: np.ndarray, z: np.ndarray):
+    """Turn file data so that the flange tip (the point farthest from the median height) is
+    positive and lies on the negative-S side (module docstring)."""
+    k = int(np.argmax(np.abs(z - np.median(z))))
+    if z[k] < np.median(z):
+        z = -z
+    if y[k] > 0.5 * (y[0] + y[-1]):
+        y, z = -y[::-1], z[::-1]
+    return y, z
+
+
+def _orient_rail(u: np.ndarray, h: np.ndarray):
+    """Turn file data so that the crown is up: both ends lie nearer the lowest than the highest
+    point (module docstring)."""
+    lo, hi = h.min(), h.max()
+    if max(h[0], h[-1]) - lo > hi - min(h[0], h[-1]):
+        h = -h
+    return u, h
+
+
 def wheel_profile(name: str) -> WheelProfile:
     """The wheel profile ``name`` (a known name, or a file: S [mm], height [mm]; see module
     docstring). The back face of a file profile is its first lateral point."""
@@ -273,16 +363,16 @@ def wheel_profile(name: str) -> WheelProfile:
         return WHEEL_PROFILES[name]()
     if not Path(name).is_file():
         raise ProfileError(f"wheel_rail.wheel_profile = {name!r}: not a known profile nor a file; " + _near(name, WHEEL_PROFILES))
-    s, f = _resample(*load_profile_file(name))
+    s, f = _resample(*_orient_wheel(*load_profile_file(name)))
     return WheelProfile(Path(name).stem, s, f, back_face=float(s[0]))
 
 
 def rail_profile(name: str) -> RailProfile:
-    """The rail profile ``name`` (a known name, or a file: u [mm], height [mm], un-canted; the
-    gauge is measured 14 mm below its running surface)."""
+    """The rail profile ``name`` (a known name, or a file: u [mm], height [mm], u toward the field
+    side; see module docstring; the gauge is measured 14 mm below its running surface)."""
     if name in RAIL_PROFILES:
         return RAIL_PROFILES[name]()
     if not Path(name).is_file():
         raise ProfileError(f"wheel_rail.rail_profile = {name!r}: not a known profile nor a file; " + _near(name, RAIL_PROFILES))
-    u, h = _resample(*load_profile_file(name))
+    u, h = _resample(*_orient_rail(*load_profile_file(name)))
     return RailProfile(Path(name).stem, u, h - h.max(), gauge_depth=0.014)
