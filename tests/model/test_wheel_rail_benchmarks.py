@@ -83,3 +83,75 @@ def test_en15302_method_from_reference_delta_r(case):
     err = np.abs(got[reached] - ref[reached])
     assert np.all(err <= annex_f_band(ref[reached]) + ROUNDING), (
         f"{case}: worst |error| {err.max():.4f} at {amps[reached][np.argmax(err)]} mm")
+
+
+# ---- 2. profiles through the contact geometry to Delta r and conicity ---------------------------------
+
+
+def en_geometry(case):
+    """E1-E4 set-up (Annex E): both wheels the case's profile, rail A (already inclined 1:20 in
+    the file: no extra cant), gauge 1435.16 mm measured 14 mm below the rail's highest point,
+    920 mm wheels, 1360 mm back-to-back; through the project's file loader."""
+    wheel = P.wheel_profile(str(EN / f"RUIC519{EN_PAIRS[case]}.dat"))
+    rail = P.rail_profile(str(EN / "SUIC519A.dat"))
+    return C._geometry(wheel, rail, EN_RADIUS, EN_BACK_TO_BACK, EN_GAUGE, 0.0, "worn", 8.0e10, 0.28)
+
+
+#: FINDING (EN 15302 profiles): where Delta r jumps (a contact jump to a second point of the
+#: profile), our jump comes within one reference grid step (0.1 mm) of the reference's, but the
+#: conicity at an amplitude that just reaches the jump changes by far more than the Annex F band
+#: per 0.1 mm. E3 (wheel H): our tread jump is at y = 2.45-2.50 mm, the reference's at
+#: 2.50-2.55 mm; our flange jump at 6.6-6.7 mm, the reference's at 6.7-6.8 mm. Placing the gauge
+#: point at the file's own z = -14 mm (0.49 mm lower) moves our jumps 0.05-0.1 mm later: E3 then
+#: passes but E2 and E4 fail at their jumps, so the difference is in the last 0.05 mm of rail
+#: placement / profile interpolation, not in the search. These amplitudes are listed, not hidden.
+#: FINDING: our flange contact starts 0.11 mm (E3) and 0.16 mm (E2) before the reference's
+#: (Delta r reaches the reference's last value 0.11-0.16 mm early); these points of the steep
+#: flange climb fall outside the 0.1 mm lateral allowance.
+EN_DR_FLANGE_EARLY = {"E1": (), "E2": (-6.8, 6.8), "E3": (-6.7, 6.7), "E4": ()}
+EN_AT_A_JUMP = {"E1": (), "E2": (), "E3": (2.5, 2.6, 6.8), "E4": ()}
+
+
+@pytest.mark.parametrize("case", sorted(EN_PAIRS))
+def test_en15302_profiles_to_delta_r_and_conicity(case):
+    geo = en_geometry(case)
+    y_ref, dr_ref = en_delta_r(case)
+    amps, g_ref = en_conicity(case)
+    # (a) Delta r at zero roll (the convention of the Annex E Delta r: their cone cases are exactly
+    # 2 tan(gamma) y) against the reference: each of our points lies within the band the Annex F
+    # tolerance gives at that amplitude, +-2 min(0.05, 0.5 tan(gamma_e)) |y|, or within 0.1 mm
+    # laterally of the reference curve (its grid step: where Delta r jumps or climbs the flange,
+    # 10-20 mm per mm, the reference locates it no better; the curve is extended one step
+    # linearly beyond each end for that)
+    dr = C.rolling_radius_difference(geo, y_ref * 1e-3, solve_roll=False)["delta_r"] * 1e3
+    band = 2.0 * annex_f_band(np.interp(np.abs(y_ref), amps, g_ref)) * np.abs(y_ref) + ROUNDING
+    vertical = np.abs(dr - dr_ref) <= band
+    ye = np.concatenate([[y_ref[0] - 0.1], y_ref, [y_ref[-1] + 0.1]])
+    de = np.concatenate([[2 * dr_ref[0] - dr_ref[1]], dr_ref, [2 * dr_ref[-1] - dr_ref[-2]]])
+    yf = np.linspace(ye[0], ye[-1], 20 * (ye.size - 1) + 1)
+    df = np.interp(yf, ye, de)
+    lateral = np.array([np.min(np.abs(yf[np.abs(df - d) <= band[j]] - y_ref[j]), initial=np.inf)
+                        for j, d in enumerate(dr)]) <= 0.1 + 1e-9
+    inside = vertical | lateral
+    assert tuple(np.round(y_ref[~inside], 1)) == EN_DR_FLANGE_EARLY[case], (
+        f"{case}: Delta r outside the band at y = {y_ref[~inside]} mm")
+    # (b) conicity from our Delta r (EN 15302 method) within the Annex F band
+    got = C.conicity_of(geo, amps * 1e-3)
+    bad = np.abs(got - g_ref) > annex_f_band(g_ref) + ROUNDING
+    assert tuple(np.round(amps[bad], 1)) == EN_AT_A_JUMP[case], (
+        f"{case}: outside the Annex F band at {amps[bad]} mm: ours {got[bad]}, reference {g_ref[bad]}")
+
+
+def test_en15302_solved_roll_moves_flange_contact_earlier():
+    # FINDING: with the wheelset roll solved (both wheels resting on the rails) the flanging
+    # wheel's flange turns toward the rail by about r0 * roll (roll ~ Delta r / 1.5 m, 3e-3 rad
+    # near flange contact: ~1.5 mm at the flange), flange contact starts 0.3-0.5 mm earlier and the
+    # conicity at 6.2-7 mm leaves the Annex F band. The Annex E reference is a zero-roll Delta r;
+    # the dynamics (tables) keep the roll, the reported conicity follows the standard.
+    geo = en_geometry("E1")
+    amps, g_ref = en_conicity("E1")
+    k = amps >= 6.2 - 1e-9
+    rolled = C.conicity_of(geo, amps[k] * 1e-3, solve_roll=True, step=1e-4)
+    assert np.all(rolled - g_ref[k] > annex_f_band(g_ref[k]))
+    assert np.all(np.abs(C.conicity_of(geo, amps[~k] * 1e-3, solve_roll=True, step=1e-4) - g_ref[~k])
+                  <= annex_f_band(g_ref[~k]) + ROUNDING)
