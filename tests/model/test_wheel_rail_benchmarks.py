@@ -13,7 +13,6 @@ Reference data in tests/data/wheel_rail/ (provenance and licences: its README.md
 from __future__ import annotations
 
 import dataclasses
-import math
 import re
 from pathlib import Path
 
@@ -155,3 +154,76 @@ def test_en15302_solved_roll_moves_flange_contact_earlier():
     assert np.all(rolled - g_ref[k] > annex_f_band(g_ref[k]))
     assert np.all(np.abs(C.conicity_of(geo, amps[~k] * 1e-3, solve_roll=True, step=1e-4) - g_ref[~k])
                   <= annex_f_band(g_ref[~k]) + ROUNDING)
+
+
+# ---- 3. Manchester contact benchmark, case A-2.2 ------------------------------------------------------
+
+
+def manchester_reference(side="right"):
+    """CONTACT's reference output of case A-2.2: per step the wheelset lateral shift [mm], roll,
+    yaw [rad] (CONTACT's track frame: y to the right, z down) and per contact patch the reference
+    location on the rail (YCP(R) [mm], rail-profile frame), contact angle DELTCP(TR) [rad], FN [N]."""
+    text = (MB / f"mbench_a22_{side}.ref_out").read_text()
+    steps = []
+    for block in text.split("WHEEL-SET POSITION AND VELOCITY")[1:]:
+        _s, y, _z, roll, yaw, _pitch = map(float, block.splitlines()[2].split())
+        patches = [
+            {"u": float(m.group(5)), "delta": float(m.group(4)), "fn": float(m.group(7))}
+            for m in re.finditer(r"DATA FOR CONTACT PATCH\s+\d+.*?YCP\(R\)\s+ZCP\(R\)\s*\n\s*(\S+)\s+(\S+)\s+(\S+)"
+                                 r"\s+(\S+)\s+(\S+)\s+(\S+).*?FN\s+FX.*?\n\s*(\S+)", block, re.S)
+        ]
+        steps.append({"y": y, "roll": roll, "yaw": yaw, "patches": patches})
+    return steps
+
+
+def manchester_geometry():
+    """S1002 (.prw) on UIC60 (.prr, already inclined 1:40: no extra cant), gauge 1435 mm measured
+    14 mm below the top, 1360 mm flange-back distance with the flange back at S = -70 mm (FBPOS of
+    the .inp; the file's first point, at -70, is commented out), 460 mm radius."""
+    wheel = dataclasses.replace(P.wheel_profile(str(MB / "MBench_S1002_v3.prw")), back_face=-0.070)
+    rail = P.rail_profile(str(MB / "MBench_UIC60_v3.prr"))
+    return C._geometry(wheel, rail, 0.460, 1.360, 1.435, 0.0, "worn", 8.0e10, 0.28), rail
+
+
+#: tolerance on the contact position on the rail [mm] and the contact angle [rad]: CONTACT
+#: discretises the patch in 0.2 mm elements (DX, DS of the .inp) and reports the reference
+#: point of an elastic 10 kN patch; our rigid point is compared within half an element, and the
+#: angle within what 0.1 mm means on the tightest rail arc, the R13 gauge corner: 0.1 / 13 rad.
+#: (Measured: 0.08 mm and 0.003 rad at most outside the steps below.)
+MB_POSITION_TOL, MB_ANGLE_TOL = 0.1, 0.1 / 13.0
+#: FINDING: steps where the rigid point and CONTACT's patch differ by more: at 0-1 mm the
+#: S1002 / UIC60 1:40 tread is near-conformal and the rigid point runs fast across it (ours
+#: -7.30 / -18.53 / -18.86 mm, CONTACT's loaded patch -8.66 / -16.03 / -18.54 mm: 1.36, 2.50,
+#: 0.32 mm); at 5.0 mm the contact has just jumped to the gauge corner (ours -33.96 mm, CONTACT
+#: -33.45 mm, angle 0.008 rad apart). Both codes jump to the gauge corner at the same step (5.0).
+MB_TRANSITION = (0.0, 0.5, 1.0, 5.0)
+
+
+def test_manchester_a22_contact_position_and_angle():
+    geo, rail = manchester_geometry()
+    offset = geo.rail_y[0][0] - rail.lateral[0]  # track |y| of a rail-profile u (cant 0)
+    ref = manchester_reference("right")
+    assert [s["y"] for s in ref] == pytest.approx(np.arange(0.0, 10.01, 0.5))
+    outside, flange_from, ref_flange_from, gauge_corner_from, ref_gauge_corner_from = [], None, None, None, None
+    for step in ref:
+        # CONTACT frame (y right, z down) -> ours (y left, z up): a rotation by pi about x, so
+        # y -> -y, roll unchanged, yaw -> -yaw; CONTACT's right wheel is our side 1
+        c = C.trace_contact(geo, 1, np.array([-step["y"] * 1e-3]), step["roll"], -step["yaw"])[0]
+        k = int(np.argmin(c[:, C.Q.GAP]))
+        u = (step["y"] * 1e-3 - c[k, C.Q.DY] - offset) * 1e3  # contact at track y = -(|y|)
+        angle = c[k, C.Q.ANGLE]
+        main = max(step["patches"], key=lambda p: p["fn"])
+        if (abs(u - main["u"]) > MB_POSITION_TOL or abs(angle - main["delta"]) > MB_ANGLE_TOL):
+            outside.append(step["y"])
+        if gauge_corner_from is None and angle < -0.2:
+            gauge_corner_from = step["y"]
+        if ref_gauge_corner_from is None and main["delta"] < -0.2:
+            ref_gauge_corner_from = step["y"]
+        if flange_from is None and angle < -0.5:
+            flange_from = step["y"]
+        if ref_flange_from is None and main["delta"] < -0.5:
+            ref_flange_from = step["y"]
+    assert tuple(outside) == MB_TRANSITION
+    assert gauge_corner_from == ref_gauge_corner_from == 5.0
+    # flange contact (contact angle above 0.5 rad, on the flange face) from the same step: 6.5 mm
+    assert flange_from == ref_flange_from == 6.5
