@@ -116,10 +116,10 @@ track:                          # ballasted track, Chinese practice [ref REFEREN
                                 #   [ref REFERENCES 4.2] is 5 % too stiff here (tests/model/test_track.py)
 
 wheel_rail:
-  wheel_profile: S1002CN        # Chinese high-speed wheel [ref REFERENCES 2.4]
-  rail_profile: CHN60           # with 1:40 cant [ref REFERENCES 2.6]
+  wheel_profile: S1002CN        # Chinese high-speed wheel [ref REFERENCES 2.4]; = S1002 (a public S1002CN file equals S1002 within 0.004 mm) [ref tests/data/wheel_rail/README.md]
+  rail_profile: 60N             # [assumption] the paper names CHN60 [ref REFERENCES 2.6], whose geometry is not public (our CHN60 is a widened UIC60 guess); 60N is the Chinese 60 kg/m head built from a public coordinate file; 1:40 cant. Not chosen for its conicity (0.022 at 3 mm, docs/VALIDATION.md)
   tread_type: worn              # S1002 is a worn-type tread: G = 3.86 R^-0.115 1e-8 [ref REFERENCES 2.3]
-  flange_back_distance: 1.353   # [assumption] Chinese high-speed wheelset back-to-back
+  flange_back_distance: 1.353   # Chinese EMU wheelset back-to-back, rolling circle 70 mm from the flange back [ref tests/data/wheel_rail/README.md]
   shear_modulus: 8.0e10         # [ref REFERENCES 3.3]
   poisson_ratio: 0.28           # [ref REFERENCES 3.3: Ye et al. 2022]
   polach:                       # OpenRails parametrisation at mu_0 = 0.35 [ref REFERENCES 3.3]

@@ -139,6 +139,10 @@ class SimResult:
     warnings: tuple[str, ...] = ()
     config_name: str = ""
     interfaces: tuple[str, ...] = field(default=())
+    #: wheel contact evaluations whose wheelset pose lay outside the contact table and were
+    #: clamped to its edge (core info[3]); 0 in a clean run. Not a failure status: see
+    #: OUT_OF_TABLE_NOTE.
+    out_of_table: int = 0
 
     @property
     def ok(self) -> bool:
@@ -159,6 +163,7 @@ class SimResult:
             "vehicles": [v.to_dict() for v in self.vehicles],
             "energy_J": {k: v for k, v in self.energy.items() if k not in ("balance_error", "balance_error_end")},
             "energy_balance_error": self.energy.get("balance_error"),
+            "out_of_table": self.out_of_table,
             "warnings": list(self.warnings),
         })
 
@@ -178,6 +183,9 @@ class SimResult:
         s = self.settings
         lines = [f"crash_env: {self.config_name}  status: {self.status} ({self.message})",
                  f"  simulated {self.end_time:.3f} s in {self.steps} steps, {self.wall_time:.2f} s wall"]
+        if self.out_of_table:
+            lines.append(f"  OUT OF TABLE: {self.out_of_table} wheel contact evaluations clamped to the "
+                         "contact-table edge (see warnings)")
         if self.tcss is not None:
             lines.append(f"  TCSS = {self.tcss:.3f}   (sum of VSS over {s['vehicles']} trainsets + 10; "
                          "Eq. 24-25)")
@@ -532,8 +540,12 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
     if ok and not values_finite:
         status = "diverged"
     warn = []
-    if inf[3] > 0:
-        warn.append(f"a wheelset pose left the contact table {int(inf[3])} times (clamped to its edge)")
+    oot = int(inf[3])
+    if oot > 0:
+        per_wheel_step = oot / max(steps * info.wheel_loads.size * 2, 1)
+        warn.append(f"a wheelset pose left the contact table {oot} times (clamped to its edge; about "
+                    f"{100 * per_wheel_step:.3g} % of wheel-steps): contact forces there are the edge's, "
+                    "not the pose's")
     lifted = [v.name for v in vehicles if v.indicators.wheel_lift > info.flange_height]
     if lifted:
         warn.append(f"wheel lift above the flange height ({info.flange_height * 1e3:.1f} mm) on "
@@ -552,7 +564,18 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
     return SimResult(status=status, message=_MESSAGES[status], tcss=tcss, vehicles=tuple(vehicles),
                      energy=energy, history=history, settings=settings,
                      end_time=steps * info.time_step, steps=steps, wall_time=wall,
-                     warnings=tuple(warn), config_name=config.name, interfaces=tuple(if_names))
+                     warnings=tuple(warn), config_name=config.name, interfaces=tuple(if_names),
+                     out_of_table=oot)
+
+
+OUT_OF_TABLE_NOTE = (
+    "Out-of-table evaluations are a count (SimResult.out_of_table) and a warning, not a failure "
+    "status: the contact table covers the wheelset poses of running and flange contact (lateral "
+    "+-15 mm, roll and yaw +-20 mrad: a 28 mm one-sided lift on a 1.5 m base is 19 mrad); beyond "
+    "it a wheel is lifted above its flange, which the wheel-lift indicator and the 'derailed' "
+    "status already report. Whether a fraction of clamped evaluations should end a run "
+    "('off_table') needs the paper runs' counts first."
+)
 
 
 class _CallableModule(types.ModuleType):

@@ -71,16 +71,28 @@ REFERENCE_CHECKS: tuple[tuple[str, tuple[tuple[str, str, str, str], ...]], ...] 
     )),
     ("Wheel-rail contact (profiles, trace line, Hertz, Polach)", (
         ("tests/model/test_profiles.py::test_s1002_flange_height_and_thickness",
-         "S1002 flange height 28 mm and thickness 32.5 mm; S1002CN thickness 32 mm", "published value",
+         "S1002 flange height 28 mm and thickness 32.5 mm; S1002CN taken as S1002", "published value",
          "EN 13715 S1002 definition"),
+        ("tests/model/test_wheel_rail_benchmarks.py::test_en15302_method_from_reference_delta_r",
+         "EN 15302 conicity method from the Annex E Delta r of E1-E9: every amplitude within the Annex F band "
+         "(+-min(0.05, 0.5 tan gamma_e)); amplitudes whose turning points leave the tabulated Delta r are listed",
+         "published value", "EN 15302 Annexes E-F (criogenox transcription, tests/data/wheel_rail)"),
+        ("tests/model/test_wheel_rail_benchmarks.py::test_en15302_profiles_to_delta_r_and_conicity",
+         "EN 15302 E1-E4 profiles through the loader and contact search: Delta r in the band Annex F gives, "
+         "conicity in the Annex F band, except the listed jump points (E3 tread jump 0.05 mm early, E2/E3 "
+         "flange onset 0.11-0.16 mm early)", "published value", "EN 15302 Annexes D-F"),
+        ("tests/model/test_wheel_rail_benchmarks.py::test_en15302_solved_roll_moves_flange_contact_earlier",
+         "with the wheelset roll solved, flange contact comes 0.3-0.5 mm earlier than the zero-roll Annex E "
+         "reference (why the reported conicity uses zero roll)", "published value", "EN 15302 Annex E"),
+        ("tests/model/test_wheel_rail_benchmarks.py::test_manchester_a22_contact_position_and_angle",
+         "Manchester A-2.2, S1002 / UIC60 1:40: contact position on the rail within 0.1 mm and angle within "
+         "0.1/13 rad at 1.5-10 mm except the jump step; gauge-corner jump at 5 mm, flange at 6.5 mm as CONTACT",
+         "independent computation", "Manchester benchmark (Shackleton & Iwnicki 2008), CONTACT output"),
         ("tests/model/test_contact.py::test_trace_line_equals_brute_force_minimum",
          "trace-line contact point equals a brute-force minimum gap (3e-7 m)", "independent computation", "-"),
         ("tests/model/test_contact.py::test_coned_wheels_on_knife_edge_rails_analytic_conicity",
          "equivalent conicity of coned wheels on knife-edge rails = lam / (1 - lam r0 / b) to 1e-3", "analytic",
          "derived in the test"),
-        ("tests/model/test_contact.py::test_equivalent_conicity_s1002_uic60_in_published_range",
-         "S1002 / UIC60 1:40 conicity at 3 mm in 0.15-0.20 (0.179); the band is recalled, no citable source found",
-         "published value [unsourced]", "EN 15302 / UIC 519 literature (recalled)"),
         ("tests/model/test_contact.py::test_hertz_ellipse_sphere_limit",
          "Hertz ellipse of equal curvatures equals the sphere-on-plane radius (1e-3)", "analytic", "Hertz"),
         ("tests/model/test_contact.py::test_hertz_ellipse_area_against_quadrature",
@@ -314,6 +326,7 @@ def render(results: str | Path = "docs/validation") -> str:
     out: list[str] = [_HEAD]
     out += _summary(data, checks)
     out += _checks_section(checks)
+    out += _conicity_section(results)
     out += _studies_section(data)
     out += _explain(data)
     out += _sensitivity_section(data.get("sensitivity"))
@@ -398,6 +411,82 @@ def _checks_section(checks) -> list[str]:
     for m, c in sorted(modules.items()):
         out.append(f"| `{m}` | {c.get('passed', 0)} | {c.get('failed', 0)} | {c.get('skipped', 0)} |")
     out.append("")
+    return out
+
+
+#: wheel-rail pairs of the conicity section: (label, wheel, rail, back-to-back [m]); gauge 1435 mm,
+#: cant 1:40, 460 mm wheels; the first is replaced by the paper config's pair
+CONICITY_PAIRS = (
+    ("paper config", None, None, None),
+    ("S1002 / UIC60 1:40, 1360 mm", "S1002", "UIC60", 1.360),
+    ("S1002 / UIC60 1:40, 1353 mm", "S1002", "UIC60", 1.353),
+    ("S1002CN / CHN60 (approx.) 1:40, 1353 mm", "S1002CN", "CHN60", 1.353),
+    ("S1002CN / CHN60 (approx.) 1:40, 1360 mm", "S1002CN", "CHN60", 1.360),
+    ("S1002CN / 60N 1:40, 1353 mm", "S1002CN", "60N", 1.353),
+    ("S1002CN / 60N 1:40, 1360 mm", "S1002CN", "60N", 1.360),
+)
+CONICITY_AMPLITUDES_MM = (1, 2, 3, 4, 5, 6, 7)
+
+
+def compute_conicity(config_path: str | Path | None = None) -> dict:
+    """Equivalent conicity (EN 15302 method, zero-roll Delta r; and at 3 mm with the roll solved)
+    of CONICITY_PAIRS, written by ``main`` to ``<results>/conicity.json``."""
+    import numpy as np
+
+    from .config import load_config
+    from .model import contact as C
+    from .model.profiles import rail_profile, wheel_profile
+
+    cfg = load_config(config_path or Path(__file__).resolve().parents[2] / "configs" / "paper.yaml")
+    wr = cfg.wheel_rail
+    r0 = next(iter(cfg.bogie_types.values())).wheel_radius
+    amps = np.array(CONICITY_AMPLITUDES_MM) * 1e-3
+    rows = []
+    for label, w, r, b in CONICITY_PAIRS:
+        if w is None:
+            w, r, b = wr.wheel_profile, wr.rail_profile, wr.flange_back_distance
+            label = f"paper config: {w} / {r}, {b * 1e3:.0f} mm"
+        geo = C._geometry(wheel_profile(w), rail_profile(r), r0, b, cfg.track.gauge, cfg.track.rail_cant,
+                          wr.tread_type, wr.shear_modulus, wr.poisson_ratio)
+        g = C.conicity_of(geo, amps)
+        g_roll = C.conicity_of(geo, 0.003, solve_roll=True, step=1e-4)
+        centred = C.rolling_radius_difference(geo, np.zeros(1), solve_roll=False)
+
+        rows.append({"pair": label, "wheel": w, "rail": r, "back_to_back_m": b,
+                     "conicity": [None if not np.isfinite(x) else round(float(x), 4) for x in g],
+                     "conicity_3mm_solved_roll": round(float(g_roll), 4),
+                     "centred_contact_s_mm": round(float(centred["s_left"][0]) * 1e3, 2)})
+    return {"gauge_m": cfg.track.gauge, "rail_cant_rad": cfg.track.rail_cant, "wheel_radius_m": r0,
+            "amplitudes_mm": list(CONICITY_AMPLITUDES_MM), "pairs": rows}
+
+
+def _conicity_section(results: Path) -> list[str]:
+    out = ["## 2a. Equivalent conicity of the wheel-rail pairs (EN 15302)", ""]
+    path = Path(results) / "conicity.json"
+    if not path.is_file():
+        return out + ["`conicity.json` not found: run `crash-env validate --out docs`.", ""]
+    d = json.loads(path.read_text(encoding="utf-8"))
+    amps = d["amplitudes_mm"]
+    out += [f"tan(gamma_e) by the EN 15302 method (wavelength of the nonlinear wheelset oscillation) from the "
+            f"zero-roll rolling-radius difference, the convention of the standard's Annex E reference (both "
+            f"checked above: all nine method cases and E1-E4 from profiles in the Annex F band, bar the listed "
+            f"jump points). Gauge {d['gauge_m'] * 1e3:.0f} mm, cant {d['rail_cant_rad']:g} rad, wheel radius "
+            f"{d['wheel_radius_m'] * 1e3:.0f} mm. *S (centred)*: where the centred wheelset touches, from the "
+            "nominal rolling circle (positive: toward the field side).", "",
+            "| pair | " + " | ".join(f"{a} mm" for a in amps) + " | 3 mm, roll solved | S (centred) |",
+            "|---|" + "---|" * (len(amps) + 2)]
+    for r in d["pairs"]:
+        vals = " | ".join("-" if v is None else f"{v:.3f}" for v in r["conicity"])
+        out.append(f"| {r['pair']} | {vals} | {r['conicity_3mm_solved_roll']:.3f} | {r['centred_contact_s_mm']:+.1f} mm |")
+    out += ["", "Why the paper pair's conicity is low: the conicity is set by where on the S1002 tread the rail "
+            "crown touches. At 1360 mm back-to-back (the EN / UIC wheelset) the rolling circle is 750 mm from the "
+            "track centre and S1002 on UIC60 1:40 gives about 0.17 at 3 mm. The Chinese 1353 mm wheelset puts "
+            "each rolling circle 3.5 mm closer to the track centre; the centred contact moves out on the tread "
+            "(column S: from +3 to +11 mm on UIC60, +2 to +8 mm on 60N), where S1002 is nearly flat, and the "
+            "conicity falls to about 0.02 on UIC60 and on 60N. A "
+            "Chinese S1002CN that is not numerically S1002 (a tread re-referenced for 1353 mm) would change "
+            "this; none was found. The paper config's pair was chosen for its provenance (configs/paper.yaml), "
+            "not for this number.", ""]
     return out
 
 
@@ -793,6 +882,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             rows = _rows(results, n)
             if rows:
                 print(f"wrote {plot_study(n, rows, results / f'{n}.png')}")
+    from .studies import _atomic_write as _aw
+
+    results.mkdir(parents=True, exist_ok=True)
+    _aw(results / "conicity.json", (json.dumps(compute_conicity(), indent=1) + "\n").encode())
     path = write_report(args.out, results)
     print(f"wrote {path}")
     return 0

@@ -20,8 +20,8 @@ class Polach(Section):
 
 
 class WheelRail(Section):
-    wheel_profile: str = field("", "S1002, S1002CN, or a path to a two-column profile file (mm)")
-    rail_profile: str = field("", "UIC60, CHN60, or a path to a two-column profile file (mm)")
+    wheel_profile: str = field("", "S1002, S1002CN, or a path to a profile file (two columns in mm, or SIMPACK .prw)")
+    rail_profile: str = field("", "UIC60, CHN60, 60N, or a path to a profile file (two columns in mm, or SIMPACK .prr)")
     tread_type: Literal["conical", "worn"] = field("", "selects the Hertz constant G of Eq. 8")
     flange_back_distance: Positive = field("m", "back-to-back distance of the wheels")
     shear_modulus: Positive = field("Pa", "G of wheel and rail steel (Kalker, Polach)")

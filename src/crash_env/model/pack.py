@@ -111,7 +111,7 @@ def _profile_stamp(name: str):
 
 
 #: bump when the table layout or the contact geometry changes (invalidates the disk cache)
-_TABLE_FORMAT = 1
+_TABLE_FORMAT = 2  # 2: S1002CN = S1002, profile files oriented by shape
 
 
 def cache_dir() -> Path | None:
