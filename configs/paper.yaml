@@ -111,6 +111,9 @@ track:                          # ballasted track, Chinese practice [ref REFEREN
     lateral_stiffness: 5.0e7    # ballast lateral [ref REFERENCES 4.3, tagged R]
     lateral_damping: 4.0e4
   margin_bays: 5                # [assumption] beam ends 3 m beyond the extreme wheel positions
+  max_impact_speed: 13.333333333333334   # sizes the section (travel = this x end_time); the paper's
+                                #   48 km/h, so the paper run is unchanged; TrainCrash-v0 with
+                                #   scenario="random" raises it to its fastest speed
   min_half_wavelength_bays: 1.0 # modes down to one sleeper bay: static rail deflection within 0.7 % of
                                 #   the beam-on-elastic-foundation value; Zhai's N_k = l / (2 l_s)
                                 #   [ref REFERENCES 4.2] is 5 % too stiff here (tests/model/test_track.py)

@@ -99,12 +99,20 @@ class _Setup:
             problems.append(f"failure_tcss = {failure_tcss!r}: must be a finite number (reward = -failure_tcss)")
         if problems:
             raise ConfigError(problems, "TrainCrash-v0 arguments")
-        self.base: Config = resolve_config(config, overrides)
+        base: Config = resolve_config(config, overrides)
         self.space: DesignSpace = design_space(space)
         self.scenario = scenario
         self.failure_tcss = float(failure_tcss)
-        self.fixed = {n: float(self._get(self.base, key)) for n, (key, *_r) in CONTEXT.items()}
+        self.fixed = {n: float(self._get(base, key)) for n, (key, *_r) in CONTEXT.items()}
         self.ranges = self._ranges(scenario_ranges)
+        # Structure independent of the scenario: the track section is sized for the fastest
+        # impact this env can draw (track.max_impact_speed, raised to the random range's top),
+        # so every context of a batch has the same array shapes.
+        fastest = max(self.fixed["impact_speed"], self.ranges["impact_speed"][1] if scenario == "random" else 0.0)
+        if fastest > base.track.max_impact_speed:
+            base = load_config(base, {"track.max_impact_speed": fastest})
+        self.base = base
+        self.max_impact_speed = float(base.track.max_impact_speed)
         for name, x in self.fixed.items():
             lo, hi = CONTEXT[name][2]
             if scenario == "fixed" and not lo <= x <= hi:
@@ -174,6 +182,12 @@ class _Setup:
             if not (isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and lo <= x <= hi):
                 problems.append(f"options['scenario'].{name} = {x!r}: must be a finite number in [{lo}, {hi}] "
                                 f"{CONTEXT[name][1]}")
+                continue
+            if name == "impact_speed" and x > self.max_impact_speed:
+                problems.append(f"options['scenario'].impact_speed = {x!r}: must be <= {self.max_impact_speed:g} m/s, "
+                                f"the fastest impact this env's track section is sized for (track.max_impact_speed; "
+                                f"raise it with overrides={{'track.max_impact_speed': ...}} or a random "
+                                f"scenario_ranges covering the speed)")
                 continue
             out[name] = float(x)
         if problems:

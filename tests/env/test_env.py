@@ -95,8 +95,14 @@ def test_reset_options_set_a_scenario(fake_sim):
     _, info = env.reset(options={"scenario": {"impact_speed": 10.0}})
     assert info["scenario"]["impact_speed"] == 10.0
     r10 = env.step(np.zeros(3, dtype=np.float32))[1]
-    env.reset(options={"scenario": {"impact_speed": 15.0}})
-    assert env.step(np.zeros(3, dtype=np.float32))[1] == pytest.approx(r10 - 0.05)
+    env.reset(options={"scenario": {"impact_speed": 13.0}})
+    assert env.step(np.zeros(3, dtype=np.float32))[1] == pytest.approx(r10 - 0.03)
+    # faster than the track section is sized for (track.max_impact_speed = 48 km/h on paper): refused
+    with pytest.raises(ConfigError, match=r"impact_speed = 15.0: must be <= 13.3333 m/s, the fastest impact"):
+        env.reset(options={"scenario": {"impact_speed": 15.0}})
+    env15 = TrainCrashEnv(overrides={"track.max_impact_speed": 15.0})
+    env15.reset(options={"scenario": {"impact_speed": 15.0}})
+    assert env15.step(np.zeros(3, dtype=np.float32))[1] == pytest.approx(r10 - 0.05)
     with pytest.raises(ConfigError, match=r"options\['scenario'\].impact_speed = 40.0: must be a finite number in \[5.0, 25.0\] m/s"):
         env.reset(options={"scenario": {"impact_speed": 40.0}})
     with pytest.raises(ConfigError, match="did you mean 'carbody_yaw'"):
@@ -182,6 +188,8 @@ def test_bad_arguments_are_refused_at_construction():
     with pytest.raises(ConfigError, match="no key 'devices.stops.stifness'"):
         TrainCrashEnv(space={"variables": {"k": {"key": "devices.stops.stifness", "low": 1e6, "high": 2e6}}})
     with pytest.raises(ConfigError, match=r"scenario.impact_speed = 30.0: outside the observation's normalisation"):
+        TrainCrashEnv(overrides={"scenario.impact_speed": 30.0, "track.max_impact_speed": 30.0})
+    with pytest.raises(ConfigError, match=r"scenario.impact_speed = 30: must be <= track.max_impact_speed"):
         TrainCrashEnv(overrides={"scenario.impact_speed": 30.0})
 
 

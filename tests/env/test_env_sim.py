@@ -76,3 +76,54 @@ def test_render_shows_the_largest_crush(single_runs):
     t, dx, dz, pitch = largest_crush_state(train_layout(env._last_config), env._last_result)
     assert 0.0 < t <= 0.1
     assert dx[0] > 0.1  # the moving car has travelled towards the standing one
+
+
+# ---- contextual (random-scenario) batches on real runs: structure independent of the scenario ------
+RANDOM = dict(config="small", space="table4", scenario="random",
+              scenario_ranges={"impact_speed": [10.0, 60.0 / 3.6], "carbody_raise": [0.0, 0.01],
+                               "carbody_pitch": [-0.0002, 0.0002], "carbody_yaw": 0.0})
+
+
+def _one_by_one(scenarios, actions):
+    env = TrainCrashEnv(**RANDOM)
+    out = []
+    for s, a in zip(scenarios, actions):
+        env.reset(options={"scenario": s})
+        out.append(env.step(a))
+    return out
+
+
+def test_random_scenario_batches_mix_speeds_and_match_one_by_one_runs_bitwise():
+    """The reported crash: gym.make_vec / sb3_vec_env with scenario="random" failed once two
+    speeds met in one batch (the track section, and every array shape, followed the speed).
+    Real simulations on configs/small.yaml, each compared bitwise with the same design and
+    context run alone."""
+    import gymnasium as gym
+
+    from crash_env.vector import sb3_vec_env
+
+    actions = np.array([[-0.4, 0.2, -0.5], [0.5, -0.3, 0.5]], dtype=np.float32)
+    venv = gym.make_vec("TrainCrash-v0", num_envs=2, vectorization_mode="vector_entry_point", threads=2, **RANDOM)
+    venv.reset(seed=3)
+    scenarios = [dict(s) for s in venv.unwrapped._scenarios]
+    assert len({s["impact_speed"] for s in scenarios}) == 2  # two speeds in one batch
+    _, rewards, _, _, infos = venv.step(actions)
+    single = _one_by_one(scenarios, actions)
+    for i, (_, r, _, _, info) in enumerate(single):
+        assert info["status"] in ("end_time", "collision_over"), info["status"]
+        assert rewards[i] == r  # bitwise
+        assert infos["final_info"]["tcss"][i] == info["tcss"]
+        assert info["scenario"] == scenarios[i]
+        assert infos["final_info"]["scenario"]["impact_speed"][i] == scenarios[i]["impact_speed"]
+
+    sb3 = sb3_vec_env(num_envs=2, threads=2, **RANDOM)
+    sb3.seed(5)
+    sb3.reset()
+    scenarios = [dict(s["scenario"]) for s in sb3.reset_infos]
+    assert len({s["impact_speed"] for s in scenarios}) == 2
+    sb3.step_async(actions)
+    _, rewards, dones, infos = sb3.step_wait()
+    single = _one_by_one(scenarios, actions)
+    for i, (_, r, _, _, info) in enumerate(single):
+        assert np.float32(r) == rewards[i] and dones[i]
+        assert infos[i]["tcss"] == info["tcss"] and infos[i]["indicators"] == info["indicators"]

@@ -31,7 +31,12 @@ def track(paper_config):
 def test_section_holds_every_wheel_over_the_run(paper_config, track):
     span, travel = crash_env.model.track.section_length_needed(paper_config)
     assert span == pytest.approx(2 * (8.75 + 1.25))
-    assert travel == pytest.approx(paper_config.scenario.impact_speed * paper_config.scenario.end_time)
+    assert travel == pytest.approx(paper_config.track.max_impact_speed * paper_config.scenario.end_time)
+    # structural: the section does not follow the scenario's impact speed
+    slower = crash_env.load_config(paper_config, {"scenario.impact_speed": 8.0})
+    assert crash_env.track_model(slower).length == track.length
+    with pytest.raises(crash_env.ConfigError, match=r"scenario.impact_speed = 20: must be <= track.max_impact_speed"):
+        crash_env.load_config(paper_config, {"scenario.impact_speed": 20.0})
     assert track.length >= span + travel + 2 * track.margin - 1e-9
     assert track.margin >= 3 * paper_config.track.sleepers.spacing  # several bays each end
     assert track.n_sleepers * paper_config.track.sleepers.spacing == pytest.approx(track.length)

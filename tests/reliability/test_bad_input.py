@@ -342,7 +342,9 @@ def test_reset_scenarios_out_of_range_are_refused(scenario, env):
 
     def ok(name, x):
         return (name in CONTEXT and isinstance(x, float) and math.isfinite(x)
-                and CONTEXT[name][2][0] <= x <= CONTEXT[name][2][1])
+                and CONTEXT[name][2][0] <= x <= CONTEXT[name][2][1]
+                # the track section is sized for the fastest impact (track.max_impact_speed)
+                and not (name == "impact_speed" and x > env._setup.max_impact_speed))
 
     with no_simulation():
         if all(ok(n, x) for n, x in scenario.items()):

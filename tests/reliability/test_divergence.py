@@ -133,7 +133,8 @@ def test_fuzz_extreme_designs_every_outcome_classified(tiny_config):
                 d[v.name] = lo if r < 0.3 else hi if r < 0.6 else float(lo + (hi - lo) * rng.random())
         d["intermediate_overload"] = ("instability", "shear")[i % 2]
         designs.append(d)
-    base = crash_env.load_config(tiny_config, {"scenario.end_time": 0.1, "scenario.impact_speed": 25.0})
+    base = crash_env.load_config(tiny_config, {"scenario.end_time": 0.1, "scenario.impact_speed": 25.0,
+                                              "track.max_impact_speed": 25.0})
     with pytest.warns(crash_env.design.DesignWarning):  # beyond the recommended range: allowed, warned
         results = crash_env.evaluate_batch(designs, space=space, config=base)
     counts = collections.Counter(r.status for r in results)

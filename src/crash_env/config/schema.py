@@ -69,6 +69,12 @@ class Config(Section):
                         f"spring's carbody seat lies {-seat_gap:.3f} m below its frame seat (rule: "
                         "carbody_cg_height - h_cb >= wheel_radius + h_bgp + h_bgs)"
                     )
+        if self.scenario.impact_speed > self.track.max_impact_speed:
+            problems.append(
+                f"scenario.impact_speed = {self.scenario.impact_speed:g}: must be <= track.max_impact_speed = "
+                f"{self.track.max_impact_speed:g} [m/s] (the track section is sized for it; raise "
+                "track.max_impact_speed too)"
+            )
         if problems:
             raise ValueError("; ".join(problems))
         return self

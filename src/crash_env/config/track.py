@@ -36,6 +36,11 @@ class Track(Section):
     pad: SupportLayer = field("", "rail pad / fastener, one per rail seat (k_rs, c_rs)")
     ground: SupportLayer = field("", "ballast and subgrade in series, one per sleeper (k_sg, c_sg)")
     margin_bays: int = field("-", "sleeper bays kept beyond the extreme wheel positions at each end", ge=1)
+    max_impact_speed: Positive = field(
+        "m/s", "fastest impact the track sections are sized for (travel allowance = this x scenario.end_time): "
+        "a structural setting, so that runs with different impact speeds share their array shapes and can "
+        "run in one batch; scenario.impact_speed must not exceed it"
+    )
     min_half_wavelength_bays: Positive = field(
         "-", "shortest modal half-wavelength in sleeper bays: N_k = l / (this * l_s)"
     )

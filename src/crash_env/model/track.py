@@ -109,14 +109,16 @@ class TrackModel:
 
 def section_length_needed(config: Config) -> tuple[float, float]:
     """(wheel span, travel allowance) [m]: the largest distance between a car's extreme wheels,
-    and how far a car may move forward over the simulated time (at most the impact speed times
-    the end time: no car outruns the moving trainset's initial speed)."""
+    and how far a car may move forward over the simulated time (no car outruns the moving
+    trainset's initial speed, so at most ``track.max_impact_speed`` times the end time). The
+    allowance is structural: it never depends on the scenario's impact speed, so designs and
+    scenarios of one config share their array shapes."""
     span = 0.0
     for name in config.car_types:
         geo = car_geometry(config, name)
         xs = [p[0] for b, p in geo.body_positions.items() if b.startswith("w")]
         span = max(span, max(xs) - min(xs))
-    travel = config.scenario.impact_speed * config.scenario.end_time
+    travel = config.track.max_impact_speed * config.scenario.end_time
     return span, travel
 
 
