@@ -12,30 +12,25 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 from .config import Config, ConfigError, load_config
+from .config.loader import CONFIG_DIRS, named_config_path, named_configs
 from .design import DesignError, DesignSpace, design_space
 
 __all__ = ["resolve_config", "design_configs", "evaluate_batch", "CONFIG_DIRS"]
 
-#: Where a config given by bare name (``"paper"``, ``"small"``) is looked up, in order: the
-#: package's data folder, then the ``configs/`` folder of a source checkout.
-CONFIG_DIRS = (Path(__file__).resolve().parent / "data", Path(__file__).resolve().parents[2] / "configs")
-
-
 def resolve_config(config: "str | os.PathLike | Mapping | Config" = "paper",
                    overrides: Mapping[str, Any] | None = None) -> Config:
     """A validated :class:`Config` from a Config, a mapping, a YAML path or a bare name
-    (``"paper"`` = ``configs/paper.yaml``), with optional dotted-key overrides."""
-    if isinstance(config, str) and not config.endswith((".yaml", ".yml")) and os.sep not in config:
-        for folder in CONFIG_DIRS:
-            path = folder / f"{config}.yaml"
-            if path.is_file():
-                return load_config(path, overrides)
-        known = sorted({p.stem for d in CONFIG_DIRS if d.is_dir() for p in d.glob("*.yaml")})
-        raise ConfigError([f"config {config!r}: no such named config (known: {known}); "
+    (``"paper"``, ``"small"``: shipped inside the package, found from any working directory and
+    from any install), with optional dotted-key overrides. A relative path resolves against the
+    working directory (the error says so)."""
+    if isinstance(config, str) and not config.endswith((".yaml", ".yml")) and os.sep not in config and "/" not in config:
+        path = named_config_path(config)
+        if path is not None:
+            return load_config(path, overrides)
+        raise ConfigError([f"config {config!r}: no such named config (known: {named_configs()}); "
                            f"or give a YAML path, a mapping or a Config"])
     return load_config(config, overrides)
 

@@ -17,7 +17,8 @@ __all__ = ["main", "build_parser"]
 
 
 def _add_config(p: argparse.ArgumentParser) -> None:
-    p.add_argument("config", type=Path, help="scenario YAML (e.g. configs/paper.yaml)")
+    p.add_argument("config", help="scenario YAML (e.g. configs/paper.yaml; a relative path resolves against the "
+                                  "working directory) or a named config shipped in the package (paper, small)")
     p.add_argument(
         "--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
         help="override one config value, e.g. --set scenario.impact_speed=10 (repeatable)",
@@ -132,9 +133,9 @@ def _cmd_validate(args) -> int:
 
 
 def _load(args):
-    from .config import load_config
+    from .batch import resolve_config
 
-    return load_config(args.config, args.overrides or None)
+    return resolve_config(args.config, args.overrides or None)
 
 
 def _cmd_modes(args) -> int:

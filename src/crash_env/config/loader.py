@@ -230,11 +230,38 @@ def _merge(base: dict, over: dict) -> dict:
     return out
 
 
+#: Where a config given by bare name (``"paper"``, ``"small"``) is looked up, in order: the
+#: package's ``configs`` folder (installed from the repository's ``configs/``, the one source:
+#: see pyproject.toml), then the ``configs/`` folder of a source checkout (editable installs).
+CONFIG_DIRS = (Path(__file__).resolve().parents[1] / "configs", Path(__file__).resolve().parents[3] / "configs")
+
+
+def named_configs() -> list[str]:
+    """The bare names a config can be given by (``"paper"``, ``"small"``, ...)."""
+    return sorted({p.stem for d in CONFIG_DIRS if d.is_dir() for p in d.glob("*.yaml")})
+
+
+def named_config_path(name: str) -> Path | None:
+    """The YAML file of a named config, or None."""
+    for folder in CONFIG_DIRS:
+        path = folder / f"{name}.yaml"
+        if path.is_file():
+            return path
+    return None
+
+
 def _read_yaml(path: Path, _seen: tuple = ()) -> dict:
     """Read a config file; a top-level ``extends: other.yaml`` (relative to this file) loads that
     file first and merges this one over it (mappings by key, lists and values replaced)."""
     if not path.is_file():
-        raise ConfigError([f"config file {str(path)!r} does not exist"])
+        where = ""
+        if not path.is_absolute():
+            where = (f" (a relative path resolves against the working directory {os.getcwd()}: "
+                     f"{Path.cwd() / path})")
+        names = named_configs()
+        hint = (f"; the named configs {names} work from any directory (e.g. config={names[0]!r})"
+                if names else "")
+        raise ConfigError([f"config file {str(path)!r} does not exist{where}{hint}"])
     try:
         with open(path, encoding="utf-8") as fh:
             data = yaml_load(fh)
