@@ -122,9 +122,9 @@ def make_objective(space, base, *, failure_tcss: float, two_objective: bool, n_t
     COMPLETE trials; a trial beyond it is PRUNED before it simulates (see the module docstring)."""
     import optuna
 
-    from crash_env.batch import design_configs
-    from crash_env.simulate import simulate
+    import crash_env
 
+    prob = crash_env.problem(base, space)  # one declaration: space, objectives, constraints
     failure_acc = 10.0 * base.tcss.acceleration_limit
     worker = f"{socket.gethostname()}:{os.getpid()}"
 
@@ -134,16 +134,19 @@ def make_objective(space, base, *, failure_tcss: float, two_objective: bool, n_t
             trial.set_user_attr("skipped", SKIPPED_BUDGET)
             raise optuna.TrialPruned(SKIPPED_BUDGET)
         design = space.suggest(trial)
-        (cfg,) = design_configs([design], space, base, partial=False)
-        result = simulate(cfg)
+        result = prob.simulate(design)
         trial.set_user_attr("status", result.status)
         trial.set_user_attr("design", design)
-        ok = result.ok and result.tcss is not None and math.isfinite(result.tcss)
-        tcss = float(result.tcss) if ok else failure_tcss
+        values = prob.objective_values(result)
+        ok = values["tcss"] is not None and math.isfinite(values["tcss"])
+        tcss = values["tcss"] if ok else failure_tcss
         trial.set_user_attr("penalised", not ok)
+        # how far the run came to its failure limits (max ratio - 1; <= 0 inside every limit)
+        cons = prob.constraint_values(result)["max"] - 1.0
+        trial.set_user_attr("constraint", cons if math.isfinite(cons) else None)
         if not two_objective:
             return tcss
-        acc = leading_car_acceleration(result) if ok else failure_acc
+        acc = values["lead_car_acceleration"] if ok else failure_acc
         return tcss, acc
 
     return objective

@@ -36,6 +36,8 @@ _EXPORTS = {
     "DesignError": "crash_env.design",
     "design_space": "crash_env.design",
     "evaluate_batch": "crash_env.batch",
+    "problem": "crash_env.problem",
+    "Problem": "crash_env.problem",
     "TrainCrashEnv": "crash_env.env",
     "TrainCrashVectorEnv": "crash_env.vector",
 }

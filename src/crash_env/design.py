@@ -40,9 +40,13 @@ name                     config key(s)                                          
 ``intermediate_overload````devices.intermediate_coupler.overload``                      --
 =======================  ============================================================  =====
 
-Built-in spaces: ``"free"`` (all four, stroke free) and ``"table4"`` (tube force, anti-climber
-force, overload mode; the stroke follows the force at the constant energy of the paper's
-Table 4, ``stroke = energy / force`` with ``energy = 1.95e6 J``).
+Built-in spaces: ``"free"`` (the four above, stroke free), ``"table4"`` (tube force,
+anti-climber force, overload mode; the stroke follows the force at the constant energy of the
+paper's Table 4, ``stroke = energy / force`` with ``energy = 1.95e6 J``) and ``"extended"``
+(the harder space, 8 variables: the four of ``"free"`` plus ``anti_climber_stroke`` [m],
+``intermediate_tube_force`` [N] (its shearing force follows), ``intermediate_tube_stroke`` [m]
+and ``car_end_peak_force`` [N]; declared with hard and recommended ranges, reference scores to
+come with the new device physics).
 
 The heading coupler and anti-climber sections of the config are shared by both trainsets'
 heading ends, so a design changes both (symmetric collision).
@@ -83,6 +87,7 @@ TABLE4_ENERGY = 1.95e6
 TABLE4_SCHEMES = ((1.62, 1.2e6), (1.50, 1.3e6), (1.39, 1.4e6), (1.30, 1.5e6), (1.22, 1.6e6), (1.15, 1.7e6))
 
 _HEADING = "devices.heading_coupler"
+_INTERMEDIATE = "devices.intermediate_coupler"
 
 
 class DesignError(ValueError):
@@ -156,10 +161,11 @@ class Variable:
 
     def overrides(self, value: float | str) -> dict[str, Any]:
         """Config overrides (dotted key -> value) that set this variable to ``value``."""
-        if self.key == f"{_HEADING}.collapse_tube.force":
-            from .model.devices import shear_force_for  # the one rule for the shearing force
+        for coupler in (_HEADING, _INTERMEDIATE):
+            if self.key == f"{coupler}.collapse_tube.force":
+                from .model.devices import shear_force_for  # the one rule for the shearing force
 
-            return {self.key: float(value), f"{_HEADING}.shear_force": shear_force_for(float(value))}
+                return {self.key: float(value), f"{coupler}.shear_force": shear_force_for(float(value))}
         return {self.key: value if isinstance(value, str) else float(value)}
 
     def describe(self) -> str:
@@ -199,6 +205,40 @@ BUILTIN_VARIABLES: dict[str, Variable] = {
             # peak force the carbody crushes first.
             hard=(0.1e6, 3.0e6), recommended=(0.8e6, 2.0e6),
         ),
+        # -- the harder space ("extended"): declared now, reference scores come with the new
+        #    coupler / anti-climber / stops physics (keys of the current config schema)
+        Variable(
+            "anti_climber_stroke", "devices.anti_climber.stroke", "m",
+            "heading anti-climber crushing stroke",
+            low=0.3, high=0.8,
+            # hard: a few centimetres is no absorber; beyond the 1 m cab crush zone
+            # (car_ends.cab.length) the anti-climber outlasts the structure it protects.
+            hard=(0.05, 1.0), recommended=(0.3, 0.8),
+        ),
+        Variable(
+            "intermediate_tube_force", f"{_INTERMEDIATE}.collapse_tube.force", "N",
+            "intermediate-coupler collapse-tube force (its shearing force follows, Table 2 ratio)",
+            low=1.0e6, high=2.0e6,
+            # hard: above paper.yaml's intermediate buffer limit (1.33e7 N/m x 0.06 m = 0.8 MN) and
+            # at most the 3 MN carbody crush peak force.
+            hard=(0.81e6, 3.0e6), recommended=(1.0e6, 2.0e6),
+        ),
+        Variable(
+            "intermediate_tube_stroke", f"{_INTERMEDIATE}.collapse_tube.stroke", "m",
+            "intermediate-coupler collapse-tube stroke",
+            low=0.2, high=0.5,
+            # hard: longer than the 0.06 m buffer stroke; at most the 0.5 m between the car ends
+            # (2 x intermediate_coupler.length), past which the car ends carry the load anyway.
+            hard=(0.07, 0.5), recommended=(0.2, 0.5),
+        ),
+        Variable(
+            "car_end_peak_force", "car_ends.peak_force", "N",
+            "peak crushing force of the car ends (P_max of the crush law)",
+            low=2.0e6, high=4.0e6,
+            # hard: at or below the 2 MN EN 12663 P-I proof load the carbody is not compliant;
+            # 8 MN is beyond any passenger carbody's end structure.
+            hard=(2.0e6, 8.0e6), recommended=(2.0e6, 4.0e6),
+        ),
         Variable(
             "intermediate_overload", "devices.intermediate_coupler.overload", "",
             "behaviour of the intermediate couplers past their overload force",
@@ -211,6 +251,12 @@ BUILTIN_VARIABLES: dict[str, Variable] = {
 BUILTIN_SPACES: dict[str, tuple[tuple[str, ...], float | None]] = {
     "free": (("tube_force", "tube_stroke", "anti_climber_force", "intermediate_overload"), None),
     "table4": (("tube_force", "anti_climber_force", "intermediate_overload"), TABLE4_ENERGY),
+    # the harder space: heading and intermediate absorbers and the car ends together (8
+    # variables). Declared with hard and recommended ranges; its reference scores (paper design,
+    # random-search and TPE baselines) come with the new coupler / anti-climber / stops physics.
+    "extended": (("tube_force", "tube_stroke", "anti_climber_force", "anti_climber_stroke",
+                  "intermediate_tube_force", "intermediate_tube_stroke", "car_end_peak_force",
+                  "intermediate_overload"), None),
 }
 
 _VARIABLE_FIELDS = {"key", "low", "high", "log", "choices", "unit", "doc", "hard", "recommended"}

@@ -15,25 +15,12 @@ from .batch import resolve_config
 from .config import Config, ConfigError, load_config
 from .config.base import closest
 from .design import DesignError, DesignSpace, design_space
+from .problem import CONDITIONS, DEFAULT_FAILURE_TCSS, PENALTIES, Problem, constraint_values, failure_penalty, problem
 
-__all__ = ["TrainCrashEnv", "CONTEXT", "DEFAULT_FAILURE_TCSS", "outcome"]
+__all__ = ["TrainCrashEnv", "CONTEXT", "DEFAULT_FAILURE_TCSS", "PENALTIES", "outcome"]
 
-#: The scenario context, in observation order: name -> (config key, unit, normalisation range,
-#: default range of the random-scenario mode). Normalisation: obs = 2 (x - lo) / (hi - lo) - 1.
-#: Random ranges: impact speed 36-60 km/h around the paper's 48 km/h; raise, pitch and yaw over
-#: the ranges of the paper's section 4.1 studies (0.02-0.08 m from 0, +-3 mrad).
-CONTEXT: dict[str, tuple[str, str, tuple[float, float], tuple[float, float]]] = {
-    "impact_speed": ("scenario.impact_speed", "m/s", (5.0, 25.0), (10.0, 60.0 / 3.6)),
-    "carbody_raise": ("scenario.carbody_raise", "m", (-0.1, 0.1), (0.0, 0.08)),
-    "carbody_pitch": ("scenario.carbody_pitch", "rad", (-0.01, 0.01), (-0.003, 0.003)),
-    "carbody_yaw": ("scenario.carbody_yaw", "rad", (-0.01, 0.01), (-0.003, 0.003)),
-}
-
-#: TCSS charged for a run that did not end normally (reward = -DEFAULT_FAILURE_TCSS). It must
-#: be worse than any run that ends normally: the paper's design scores TCSS = 43.0 in this model
-#: (configs/paper.yaml, 4 + 4 cars); 1000 would need every one of the eight vehicles' VSS above
-#: 120, i.e. indicators of order a hundred times their EN 15227 limits.
-DEFAULT_FAILURE_TCSS = 1000.0
+#: The scenario context, in observation order (one declaration: crash_env.problem.CONDITIONS).
+CONTEXT = CONDITIONS
 
 _SCENARIO_MODES = ("fixed", "random")
 
@@ -73,7 +60,17 @@ def outcome(result, design: Mapping[str, Any], scenario: Mapping[str, float], *,
         "indices": {},
         "indicators": {},
         "energy": _clean(dict(result.energy or {})),
+        # how far the run came to its failure limits (ratios, 1 = at the limit; see
+        # crash_env.problem.constraint_values); "constraint" = max - 1, <= 0 inside every limit
+        "constraints": {},
+        "constraint": None,
     }
+    try:
+        cv = constraint_values(result)
+        info["constraints"] = {k: float(v) for k, v in cv.items()}
+        info["constraint"] = float(cv["max"] - 1.0)
+    except (AttributeError, TypeError, ValueError, StopIteration):  # a result without histories
+        pass
     for v in result.vehicles or ():
         ind = v.indicators
         info["vss"][v.name] = _clean(v.vss)
@@ -90,8 +87,11 @@ def outcome(result, design: Mapping[str, Any], scenario: Mapping[str, float], *,
 class _Setup:
     """What the single and the vector env share: base config, design space, context."""
 
-    def __init__(self, config, space, scenario, scenario_ranges, failure_tcss, overrides):
+    def __init__(self, config, space, scenario, scenario_ranges, failure_tcss, overrides, penalty="fixed"):
         problems = []
+        if penalty not in PENALTIES:
+            problems.append(f"penalty = {penalty!r}: must be one of {list(PENALTIES)} (fixed: -failure_tcss; "
+                            f"worst: -1.5 x the worst TCSS scored so far)")
         if scenario not in _SCENARIO_MODES:
             problems.append(f"scenario = {scenario!r}: must be one of {list(_SCENARIO_MODES)}")
         if not (isinstance(failure_tcss, (int, float)) and not isinstance(failure_tcss, bool)
@@ -102,6 +102,8 @@ class _Setup:
         base: Config = resolve_config(config, overrides)
         self.space: DesignSpace = design_space(space)
         self.scenario = scenario
+        self.penalty = penalty
+        self.worst_tcss: float | None = None
         self.failure_tcss = float(failure_tcss)
         self.fixed = {n: float(self._get(base, key)) for n, (key, *_r) in CONTEXT.items()}
         self.ranges = self._ranges(scenario_ranges)
@@ -121,7 +123,21 @@ class _Setup:
         if problems:
             raise ConfigError(problems, "TrainCrash-v0 arguments")
         # Catch a bad custom variable key or a refused value before any simulation runs.
-        load_config(self.base, self.space.overrides(self.space.centre()))
+        self.problem: Problem = problem(self.base, self.space)
+
+    def outcomes(self, results, designs, scenarios, clipped) -> list[tuple[float, dict]]:
+        """Rewards and infos of a batch of runs; the "worst" penalty first takes in the batch's
+        scored runs, then charges its failures."""
+        for r in results:
+            if r.ok and r.tcss is not None and math.isfinite(r.tcss):
+                self.worst_tcss = float(r.tcss) if self.worst_tcss is None else max(self.worst_tcss, float(r.tcss))
+        charge = failure_penalty(self.penalty, self.failure_tcss, self.worst_tcss)
+        out = []
+        for r, d, s, c in zip(results, designs, scenarios, clipped):
+            reward, info = outcome(r, d, s, failure_tcss=charge, clipped=c)
+            info["penalty"] = self.penalty
+            out.append((reward, info))
+        return out
 
     @staticmethod
     def _get(cfg: Config, key: str) -> Any:
@@ -203,9 +219,7 @@ class _Setup:
         return np.clip(obs, -1.0, 1.0)
 
     def config_for(self, design: Mapping[str, Any], scenario: Mapping[str, float]) -> Config:
-        ov = {CONTEXT[n][0]: float(x) for n, x in scenario.items() if x != self.fixed[n]}
-        ov.update(self.space.overrides(design))
-        return load_config(self.base, ov)
+        return self.problem.config_for(design, {n: x for n, x in scenario.items() if x != self.fixed[n]})
 
 
 def observation_space() -> spaces.Box:
@@ -261,8 +275,15 @@ class TrainCrashEnv(gym.Env):
 
     ``-TCSS`` as a Python float (lower TCSS is safer). A run that does not end normally
     (``SimResult.ok`` false: status ``"diverged"``, ``"runaway"``, ...; normal ends are
-    ``"end_time"`` and ``"collision_over"``) gets the finite penalty ``-failure_tcss`` (default
-    ``-1000``), with ``info["status"]`` and ``info["penalised"] = True``; training never sees a NaN.
+    ``"end_time"`` and ``"collision_over"``) gets a finite penalty, with ``info["status"]`` and
+    ``info["penalised"] = True``; training never sees a NaN. ``penalty="fixed"`` (default):
+    ``-failure_tcss`` (default ``-1000``, against about -37 to -51 for scored paper runs: normalise
+    rewards when learning, as ``agents/train_sb3.py`` does). ``penalty="worst"``: ``-1.5 x`` the
+    worst TCSS this env has scored so far (``-failure_tcss`` before the first scored run): always
+    below every scored run, on the same scale, but non-stationary. ``info["constraints"]`` says how
+    far each run came to its failure limits (wheel lift over flange height, carbody offset and
+    rotation over the runaway limits; ratios, 1 = at the limit) and ``info["constraint"]`` is
+    their largest minus 1 (<= 0 inside every limit: a constraint value for constrained search).
 
     ## Starting State
 
@@ -290,7 +311,8 @@ class TrainCrashEnv(gym.Env):
 
     ```python
     gym.make("TrainCrash-v0", config="paper", space="table4", scenario="fixed",
-             scenario_ranges=None, failure_tcss=1000.0, overrides=None, render_mode=None)
+             scenario_ranges=None, failure_tcss=1000.0, overrides=None, render_mode=None,
+             penalty="fixed")
     ```
 
     - ``config``: base scenario: ``"paper"`` (``configs/paper.yaml``), another named config
@@ -299,7 +321,8 @@ class TrainCrashEnv(gym.Env):
       :class:`crash_env.DesignSpace`.
     - ``scenario``: ``"fixed"`` or ``"random"``; ``scenario_ranges``: name -> ``[low, high]``
       (or a number) for the random mode, within the normalisation ranges.
-    - ``failure_tcss``: TCSS charged to a failed run. ``overrides``: dotted config keys applied
+    - ``failure_tcss``: TCSS charged to a failed run (``penalty="fixed"``, and ``"worst"``
+      before a run is scored); ``penalty``: ``"fixed"`` or ``"worst"`` (see Rewards). ``overrides``: dotted config keys applied
       to ``config`` once. ``render_mode``: ``None`` or ``"rgb_array"`` (side view of both
       trainsets at the moment of largest car-end crush of the last step; the initial layout
       before any step).
@@ -325,11 +348,11 @@ class TrainCrashEnv(gym.Env):
                  space: "str | os.PathLike | Mapping | DesignSpace" = "table4",
                  scenario: str = "fixed", scenario_ranges: Mapping[str, Any] | None = None,
                  failure_tcss: float = DEFAULT_FAILURE_TCSS, overrides: Mapping[str, Any] | None = None,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, penalty: str = "fixed"):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError([f"render_mode = {render_mode!r}: must be None or one of "
                                f"{self.metadata['render_modes']}"], "TrainCrash-v0 arguments")
-        self._setup = _Setup(config, space, scenario, scenario_ranges, failure_tcss, overrides)
+        self._setup = _Setup(config, space, scenario, scenario_ranges, failure_tcss, overrides, penalty)
         self.render_mode = render_mode
         self.action_space = self._setup.space.action_space()
         self.observation_space = observation_space()
@@ -345,6 +368,11 @@ class TrainCrashEnv(gym.Env):
     @property
     def base_config(self) -> Config:
         return self._setup.base
+
+    @property
+    def problem(self) -> Problem:
+        """The benchmark problem (:func:`crash_env.problem`) this env serves."""
+        return self._setup.problem
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -367,8 +395,7 @@ class TrainCrashEnv(gym.Env):
 
         result = simulate(cfg)
         self._last_result, self._last_config = result, cfg
-        reward, info = outcome(result, design, self._scenario, failure_tcss=self._setup.failure_tcss,
-                               clipped=clipped)
+        ((reward, info),) = self._setup.outcomes([result], [design], [self._scenario], [clipped])
         return self._obs.copy(), reward, True, False, info
 
     def render(self):

@@ -41,7 +41,7 @@ class TrainCrashVectorEnv(VectorEnv):
     """``num_envs`` TrainCrash-v0 collisions per step, simulated in one batch.
 
     Arguments as :class:`crash_env.env.TrainCrashEnv` (``config``, ``space``, ``scenario``,
-    ``scenario_ranges``, ``failure_tcss``, ``overrides``), plus ``num_envs`` and ``threads``
+    ``scenario_ranges``, ``failure_tcss``, ``penalty``, ``overrides``), plus ``num_envs`` and ``threads``
     (Numba threads of the batch call; default all). ``actions``: ``(num_envs, d)``; each row
     is checked as the single env checks its action (errors name the row).
     """
@@ -52,7 +52,7 @@ class TrainCrashVectorEnv(VectorEnv):
                  space: "str | os.PathLike | Mapping | DesignSpace" = "table4", scenario: str = "fixed",
                  scenario_ranges: Mapping[str, Any] | None = None, failure_tcss: float = DEFAULT_FAILURE_TCSS,
                  overrides: Mapping[str, Any] | None = None, threads: int | None = None,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, penalty: str = "fixed"):
         problems = []
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             problems.append(f"num_envs = {num_envs!r}: must be an integer >= 1")
@@ -64,7 +64,7 @@ class TrainCrashVectorEnv(VectorEnv):
                             "use TrainCrashEnv(render_mode='rgb_array')")
         if problems:
             raise ConfigError(problems, "TrainCrash-v0 vector arguments")
-        self._setup = _Setup(config, space, scenario, scenario_ranges, failure_tcss, overrides)
+        self._setup = _Setup(config, space, scenario, scenario_ranges, failure_tcss, overrides, penalty)
         self.num_envs = int(num_envs)
         self.threads = threads
         self.render_mode = None
@@ -122,8 +122,8 @@ class TrainCrashVectorEnv(VectorEnv):
         results = simulate_batch(configs, threads=self.threads)
         rewards = np.empty(self.num_envs, dtype=np.float64)
         infos = []
-        for i, (res, d, s, c) in enumerate(zip(results, designs, self._scenarios, clipped)):
-            rewards[i], info = outcome(res, d, s, failure_tcss=self._setup.failure_tcss, clipped=c)
+        for i, (reward, info) in enumerate(self._setup.outcomes(results, designs, self._scenarios, clipped)):
+            rewards[i] = reward
             infos.append(info)
         final_obs = self._obs.copy()
         # same-step autoreset: every sub-env ended, draw the next contexts now

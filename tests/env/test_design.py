@@ -177,7 +177,7 @@ def test_space_errors_name_field_value_rule():
                                     "tube_strok": {},
                                     "x": {"key": "devices.stops.stiffness"}}})
     text = str(err.value)
-    assert "base = 'tabel4': must be one of ['free', 'table4']; did you mean 'table4'?" in text
+    assert "base = 'tabel4': must be one of ['extended', 'free', 'table4']; did you mean 'table4'?" in text
     assert "variabels: unknown field; did you mean 'variables'?" in text
     assert "variables.tube_force: search range [500000, 2e+06] N must lie within the hard bounds [1.01e+06, 3e+06] N" in text
     assert "anti_climber_force: low < high must hold, but got (low=2e+06, high=1e+06)" in text

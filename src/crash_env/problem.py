@@ -1,0 +1,225 @@
+"""The benchmark as one problem object (EngiBench style): ``crash_env.problem(config, space)``.
+
+One declaration of what a design search sees, used by ``TrainCrash-v0`` (env and vector env)
+and the Optuna baseline (``agents/optuna_search.py``):
+
+- ``design_space``: the variables in physical units (:class:`crash_env.design.DesignSpace`);
+  ``variables()`` lists name, unit, search bounds, hard bounds and recommended range;
+- ``conditions``: the scenario variables (impact speed, carbody raise, pitch, yaw) with their
+  config keys, units, observation ranges and default random ranges (:data:`CONDITIONS`);
+- ``objectives``: TCSS (minimise) and the lead car's 30 ms acceleration (minimise; the second
+  objective of the multi-objective search), :data:`OBJECTIVES`;
+- ``random_design(rng)``, ``check_constraints(design)`` (a list of violations, empty when the
+  design is admissible), ``simulate(design, conditions=None)`` (a :class:`SimResult`),
+  ``objective_values(result)`` and ``constraint_values(result)`` (how far a run came to its
+  failure limits).
+
+Failures stay explicit: a run that does not end normally has ``result.ok`` false and no TCSS;
+how a learner is charged for it is the caller's choice (:func:`failure_penalty`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .config import Config, load_config
+from .design import DesignError, DesignSpace, design_space
+
+__all__ = ["Problem", "problem", "CONDITIONS", "OBJECTIVES", "PENALTIES", "DEFAULT_FAILURE_TCSS",
+           "failure_penalty", "constraint_values"]
+
+#: The scenario variables, in observation order: name -> (config key, unit, normalisation range,
+#: default range of the random-scenario mode). Normalisation: obs = 2 (x - lo) / (hi - lo) - 1.
+#: Random ranges: impact speed 36-60 km/h around the paper's 48 km/h; raise, pitch and yaw over
+#: the ranges of the paper's section 4.1 studies (0.02-0.08 m from 0, +-3 mrad).
+CONDITIONS: dict[str, tuple[str, str, tuple[float, float], tuple[float, float]]] = {
+    "impact_speed": ("scenario.impact_speed", "m/s", (5.0, 25.0), (10.0, 60.0 / 3.6)),
+    "carbody_raise": ("scenario.carbody_raise", "m", (-0.1, 0.1), (0.0, 0.08)),
+    "carbody_pitch": ("scenario.carbody_pitch", "rad", (-0.01, 0.01), (-0.003, 0.003)),
+    "carbody_yaw": ("scenario.carbody_yaw", "rad", (-0.01, 0.01), (-0.003, 0.003)),
+}
+
+#: The objectives: name -> (unit, direction, meaning).
+OBJECTIVES: dict[str, tuple[str, str, str]] = {
+    "tcss": ("-", "minimize", "Train Collision State Score (paper Eq. 24-25)"),
+    "lead_car_acceleration": ("m/s^2", "minimize",
+                              "30 ms maximum average acceleration of the moving trainset's first car"),
+}
+
+#: TCSS charged for a run that did not end normally with the fixed penalty. It must be worse
+#: than any run that ends normally: the paper's design scores TCSS = 43.0 in this model
+#: (configs/paper.yaml, 4 + 4 cars); 1000 would need every one of the eight vehicles' VSS above
+#: 120, i.e. indicators of order a hundred times their EN 15227 limits.
+DEFAULT_FAILURE_TCSS = 1000.0
+
+#: How a failed run is charged (see :func:`failure_penalty`).
+PENALTIES = ("fixed", "worst")
+
+#: factor on the worst scored TCSS of the ``"worst"`` penalty
+WORST_FACTOR = 1.5
+
+
+def failure_penalty(kind: str, failure_tcss: float, worst_tcss: float | None) -> float:
+    """TCSS charged to a failed run.
+
+    - ``"fixed"``: ``failure_tcss`` (default 1000): far beyond every scored run (about 37-51 on
+      the paper config), so a failure is unmistakable, but its size dominates a learner's value
+      and reward statistics (normalise rewards, as ``agents/train_sb3.py`` does by default).
+    - ``"worst"``: ``1.5 x`` the worst TCSS scored so far by the caller (``worst_tcss``;
+      ``failure_tcss`` until a run has been scored): always worse than every scored run seen,
+      of the same order, so reward scales stay comparable; it changes as the worst run grows
+      (non-stationary, and it depends on the order of runs).
+    """
+    if kind == "fixed" or worst_tcss is None:
+        return float(failure_tcss)
+    return WORST_FACTOR * float(worst_tcss)
+
+
+def constraint_values(result) -> dict[str, float]:
+    """How far a run came to its failure limits, each as a ratio (1 = at the limit):
+
+    - ``wheel_lift``: the largest wheel lift over the flange height (a wheel above its flange,
+      ratio > 1, derails once it also moves laterally off the contact table);
+    - ``offset``: the largest lateral or vertical carbody offset from its static state over the
+      runaway limit (1 m), from the stored histories (carbodies, output rate);
+    - ``rotation``: the largest carbody roll-free rotation (pitch, yaw) over the runaway limit
+      (0.3 rad), likewise;
+    - ``max``: the largest of the three. Non-finite values (a diverged run) are reported as inf.
+    """
+    from .core.simulation import RUNAWAY_DISPLACEMENT, RUNAWAY_ROTATION
+
+    flange = float((result.settings or {}).get("flange_height_m") or math.nan)
+    lifts = [float(v.indicators.wheel_lift) for v in result.vehicles or ()]
+    out = {"wheel_lift": max(lifts) / flange if lifts and flange > 0 else 0.0, "offset": 0.0, "rotation": 0.0}
+    series = getattr(result.history, "series", {}) or {}
+    for name, arr in series.items():
+        car, _, ch = name.rpartition("/")
+        if ch in ("dz", "dy", "pitch", "yaw") and car and len(arr):
+            peak = float(np.max(np.abs(arr))) if np.all(np.isfinite(arr)) else math.inf
+            if ch in ("dz", "dy"):
+                out["offset"] = max(out["offset"], peak / RUNAWAY_DISPLACEMENT)
+            else:
+                out["rotation"] = max(out["rotation"], peak / RUNAWAY_ROTATION)
+    out = {k: (v if math.isfinite(v) else math.inf) for k, v in out.items()}
+    out["max"] = max(out.values())
+    return out
+
+
+@dataclass(frozen=True)
+class Problem:
+    """See the module docstring. Build one with :func:`problem`."""
+
+    config: Config
+    design_space: DesignSpace
+
+    @property
+    def conditions(self) -> dict[str, dict[str, Any]]:
+        """Scenario variables: name -> key, unit, observation range, default random range and
+        the config's value."""
+        out = {}
+        for name, (key, unit, obs, rnd) in CONDITIONS.items():
+            node: Any = self.config
+            for part in key.split("."):
+                node = getattr(node, part)
+            out[name] = {"key": key, "unit": unit, "observation_range": obs, "random_range": rnd,
+                         "value": float(node)}
+        return out
+
+    @property
+    def objectives(self) -> dict[str, dict[str, str]]:
+        return {n: {"unit": u, "direction": d, "doc": doc} for n, (u, d, doc) in OBJECTIVES.items()}
+
+    def variables(self) -> list[dict[str, Any]]:
+        """The design variables in physical units: name, unit, key, doc, bounds (search range)
+        or choices, hard bounds, recommended range."""
+        out = []
+        for v in self.design_space.variables:
+            row = {"name": v.name, "unit": v.unit, "key": v.key, "doc": v.doc}
+            if v.choices is not None:
+                row["choices"] = list(v.choices)
+            else:
+                row.update(bounds=(float(v.low), float(v.high)), log=v.log, hard=tuple(v.hard),
+                           recommended=tuple(v.recommended) if v.recommended else None)
+            out.append(row)
+        return out
+
+    def random_design(self, rng: np.random.Generator | int | None = None) -> dict[str, Any]:
+        """A design drawn uniformly over the search ranges (log-uniform for ``log`` variables,
+        uniform choices), tied stroke filled in."""
+        rng = np.random.default_rng(rng)
+        return self.design_space.decode(rng.uniform(-1.0, 1.0, self.design_space.dim).astype(np.float64))
+
+    def check_constraints(self, design: Mapping[str, Any]) -> list[str]:
+        """The design's violations (unknown or missing variables, wrong types, non-finite values,
+        hard bounds, values the config schema refuses), one line each; empty when admissible."""
+        try:
+            ov = self.design_space.overrides(design)
+        except DesignError as exc:
+            return list(exc.problems)
+        from .config import ConfigError
+
+        try:
+            load_config(self.config, ov)
+        except ConfigError as exc:
+            return list(exc.problems)
+        return []
+
+    def config_for(self, design: Mapping[str, Any], conditions: Mapping[str, float] | None = None) -> Config:
+        """The validated config of a design (all variables given) in the given conditions
+        (names of :data:`CONDITIONS`; those left out keep the config's values)."""
+        ov = {CONDITIONS[n][0]: float(x) for n, x in (conditions or {}).items()}
+        bad = [n for n in (conditions or {}) if n not in CONDITIONS]
+        if bad:
+            raise DesignError([f"conditions.{n}: not a scenario variable ({list(CONDITIONS)})" for n in bad],
+                              "conditions")
+        ov.update(self.design_space.overrides(design))
+        return load_config(self.config, ov)
+
+    def simulate(self, design: Mapping[str, Any], conditions: Mapping[str, float] | None = None):
+        """Simulate one design: a :class:`crash_env.simulate.SimResult` (``ok`` false and no TCSS
+        for a failed run)."""
+        from .simulate import simulate
+
+        return simulate(self.config_for(design, conditions))
+
+    @staticmethod
+    def objective_values(result) -> dict[str, float | None]:
+        """The objectives of a run (None for a failed run: the caller chooses the penalty)."""
+        if not result.ok:
+            return {"tcss": None, "lead_car_acceleration": None}
+        lead = next(v for v in result.vehicles if v.side == "moving" and v.index == 0)
+        return {"tcss": float(result.tcss), "lead_car_acceleration": float(lead.indicators.acceleration)}
+
+    constraint_values = staticmethod(constraint_values)
+
+
+def problem(config: "str | os.PathLike | Mapping | Config" = "paper",
+            space: "str | os.PathLike | Mapping | DesignSpace" = "table4",
+            overrides: Mapping[str, Any] | None = None) -> Problem:
+    """The benchmark problem over a base config (a named config, a YAML path, a mapping or a
+    Config) and a design space (``"table4"``, ``"free"``, ``"extended"``, a YAML path, a mapping
+    or a DesignSpace). A bad config or design space is refused here, before any simulation:
+    the space's centre design must give a valid config."""
+    from .batch import resolve_config
+
+    base = resolve_config(config, overrides)
+    ds = design_space(space)
+    load_config(base, ds.overrides(ds.centre()))
+    return Problem(base, ds)
+
+
+class _CallableModule(__import__("types").ModuleType):
+    """``crash_env.problem`` is both this module and the function (importing the submodule
+    rebinds the package attribute to the module), so the module forwards calls to :func:`problem`."""
+
+    def __call__(self, *args, **kwargs):
+        return problem(*args, **kwargs)
+
+
+__import__("sys").modules[__name__].__class__ = _CallableModule
