@@ -208,6 +208,9 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help=f"RDB storages: heartbeat interval in s (default {HEARTBEAT_S}); a trial is stale "
                         "(its worker presumed dead, the trial failed and retried) after twice that")
     p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (trials done of --n-trials, best so far, time left; quiet when "
+                        "stderr is not a terminal: one refresh a minute)")
     args = p.parse_args(argv)
     problems = []
     if args.sampler not in SAMPLERS:
@@ -259,22 +262,32 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     study.set_user_attr("optuna_version", optuna.__version__)
     done = len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
     if done < args.n_trials:
-        if args.n_workers == 1:
-            _worker(args, 0, None)
-        else:
-            threads = max(1, (os.cpu_count() or 1) // args.n_workers)
-            ctx = mp.get_context("spawn")  # no fork after a Numba thread pool exists
-            procs = [ctx.Process(target=_worker, args=(args, k, threads)) for k in range(args.n_workers)]
-            for pr in procs:
-                pr.start()
-            for pr in procs:
-                pr.join()
-            bad = [pr.exitcode for pr in procs if pr.exitcode != 0]
-            if bad:
-                print(f"warning: {len(bad)} worker(s) exited with {bad}; rerun the same command to resume",
-                      file=sys.stderr)
+        from crash_env.progress import StudyProgress
+
+        # trials done of --n-trials, best so far and time left, read from the storage (every worker)
+        bar = StudyProgress(args.storage, args.study_name, args.n_trials, args.study_name,
+                            enabled=not args.no_progress)
+        with bar:
+            _run_workers(args)
     study = optuna.load_study(study_name=args.study_name, storage=open_storage(args.storage, args.heartbeat))
     return write_outputs(study, space, base, args)
+
+
+def _run_workers(args: argparse.Namespace) -> None:
+    if args.n_workers == 1:
+        _worker(args, 0, None)
+    else:
+        threads = max(1, (os.cpu_count() or 1) // args.n_workers)
+        ctx = mp.get_context("spawn")  # no fork after a Numba thread pool exists
+        procs = [ctx.Process(target=_worker, args=(args, k, threads)) for k in range(args.n_workers)]
+        for pr in procs:
+            pr.start()
+        for pr in procs:
+            pr.join()
+        bad = [pr.exitcode for pr in procs if pr.exitcode != 0]
+        if bad:
+            print(f"warning: {len(bad)} worker(s) exited with {bad}; rerun the same command to resume",
+                  file=sys.stderr)
 
 
 def atomic_output(path: Path, write, mode: str = "w") -> None:

@@ -11,11 +11,17 @@ The training env is the native batched vector env behind an SB3 ``VecEnv`` adapt
 Output in ``--out`` (default ``runs/sb3/<algo>-<scenario>``): ``model.zip`` (final model),
 ``checkpoints/`` (``CheckpointCallback``), ``best/`` and ``eval/`` (``EvalCallback`` on a
 separate env), ``progress.csv`` (SB3 logger), ``tb/`` (TensorBoard, when the ``tensorboard``
-package is installed; otherwise a message says so and the CSV log remains), ``designs.csv``
+package is installed: ``pip install 'crash-env[viz]'``; otherwise a message says so and the CSV
+log remains), ``vecnormalize.pkl`` (reward normalisation statistics), ``designs.csv``
 (every training simulation: index, TCSS, status, design), ``summary.json`` (the
 deterministic policy's design in the config's scenario, simulated, and the best design seen).
 
-Settings come from the YAML file (keys ``algo``, ``env``, ``training``, ``hyperparameters``;
+Rewards are normalised by default (``normalize: {reward: true}``, SB3's ``VecNormalize``; the
+reasons are in ``configs/agents/ppo.yaml``); the episode statistics and ``designs.csv`` keep the
+raw ``-TCSS``. A progress bar (SB3's, tqdm + rich) shows simulations done and time left on a
+terminal (``training.progress_bar``).
+
+Settings come from the YAML file (keys ``algo``, ``env``, ``training``, ``normalize``, ``hyperparameters``;
 see ``configs/agents/*.yaml``); ``--set section.key=value`` and the flags override them. A
 misspelt key or hyperparameter is refused before anything is built.
 """
@@ -34,12 +40,17 @@ from typing import Any
 ALGOS = ("ppo", "sac")
 SECTIONS = {
     "algo": None,
-    "env": {"config", "space", "scenario", "scenario_ranges", "failure_tcss", "overrides", "threads"},
-    "training": {"total_timesteps", "n_envs", "seed", "eval_freq", "n_eval_episodes", "checkpoint_freq"},
+    "env": {"config", "space", "scenario", "scenario_ranges", "failure_tcss", "penalty", "overrides", "threads"},
+    "training": {"total_timesteps", "n_envs", "seed", "eval_freq", "n_eval_episodes", "checkpoint_freq",
+                 "progress_bar"},
+    "normalize": {"reward", "obs", "clip_reward"},
     "hyperparameters": None,  # checked against the algorithm's signature
 }
 DEFAULT_TRAINING = {"total_timesteps": 4096, "n_envs": 8, "seed": 0, "eval_freq": 0, "n_eval_episodes": 1,
-                    "checkpoint_freq": 0}
+                    "checkpoint_freq": 0, "progress_bar": True}
+#: reward normalisation by default (VecNormalize): scored runs pay about -37 to -51 on the paper
+#: config, a failed one -1000; raw, a few failures dominate the value loss (see configs/agents/)
+DEFAULT_NORMALIZE = {"reward": True, "obs": False, "clip_reward": 10.0}
 
 
 def _closest(name, options):
@@ -60,7 +71,7 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
     from crash_env.config import parse_overrides
     from crash_env.config.loader import yaml_load
 
-    settings: dict[str, Any] = {"algo": "ppo", "env": {}, "training": {}, "hyperparameters": {}}
+    settings: dict[str, Any] = {"algo": "ppo", "env": {}, "training": {}, "normalize": {}, "hyperparameters": {}}
     problems: list[str] = []
     if path is not None:
         if not Path(path).is_file():
@@ -99,7 +110,7 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
     algo = settings["algo"]
     if algo not in ALGOS:
         problems.append(f"algo = {algo!r}: must be one of {list(ALGOS)}")
-    for section in ("env", "training"):
+    for section in ("env", "training", "normalize"):
         for k in settings[section]:
             if k not in SECTIONS[section]:
                 problems.append(f"{section}.{k}: unknown key{_closest(k, SECTIONS[section])}")
@@ -113,6 +124,16 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
         if isinstance(v, bool) or not isinstance(v, int) or v < 0:
             problems.append(f"training.{k} = {v!r}: must be an integer >= 0")
     settings["training"] = training
+    if not isinstance(training["progress_bar"], bool):
+        problems.append(f"training.progress_bar = {training['progress_bar']!r}: must be true or false")
+    norm = {**DEFAULT_NORMALIZE, **settings["normalize"]}
+    for k in ("reward", "obs"):
+        if not isinstance(norm[k], bool):
+            problems.append(f"normalize.{k} = {norm[k]!r}: must be true or false")
+    c = norm["clip_reward"]
+    if isinstance(c, bool) or not isinstance(c, (int, float)) or not c > 0 or c != c or c == float("inf"):
+        problems.append(f"normalize.clip_reward = {c!r}: must be a finite number > 0 (in standard deviations)")
+    settings["normalize"] = norm
     if algo in ALGOS:
         params = set(inspect.signature(_algo_class(algo).__init__).parameters) - {"self", "policy", "env"}
         for k in settings["hyperparameters"]:
@@ -153,8 +174,8 @@ def _tensorboard_available() -> bool:
 def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None, quiet: bool = False) -> dict:
     """Train as ``settings`` say; write the outputs to ``out``; return a summary dict."""
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
-    from stable_baselines3.common.logger import configure
-    from stable_baselines3.common.vec_env import VecMonitor
+    from stable_baselines3.common.logger import Logger, make_output_format
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from crash_env.vector import TrainCrashVectorEnv, sb3_vec_env
 
@@ -163,34 +184,51 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
     out.mkdir(parents=True, exist_ok=True)
     log = design_log if design_log is not None else []
     venv = TrainCrashVectorEnv(num_envs=tr["n_envs"], **env_kw)  # bad env settings fail here
+    nm = s["normalize"]
+    # VecMonitor inside VecNormalize: episode statistics (ep_rew_mean) and designs.csv stay raw -TCSS
     vec = VecMonitor(_design_log_wrapper(sb3_vec_env(venv), log))
+    if nm["reward"] or nm["obs"]:
+        # one-step episodes: the discounted return is the reward, so this scales by its running std
+        vec = VecNormalize(vec, norm_obs=nm["obs"], norm_reward=nm["reward"], clip_reward=float(nm["clip_reward"]),
+                           gamma=hp.get("gamma", 0.99))
     vec.seed(tr["seed"])
-    formats = [] if quiet else ["stdout"]
-    formats.append("csv")
+    outputs = [make_output_format("csv", str(out))]
+    if not quiet:
+        outputs.insert(0, make_output_format("stdout", str(out)))
     if _tensorboard_available():
-        formats.append("tensorboard")
+        outputs.append(make_output_format("tensorboard", str(out / "tb")))  # the folder the docs name
     else:
         print("note: the 'tensorboard' package is not installed, so no TensorBoard logs are written "
-              f"(pip install tensorboard); the training log is in {out / 'progress.csv'}", file=sys.stderr)
+              f"(pip install 'crash-env[viz]'); the training log is in {out / 'progress.csv'}", file=sys.stderr)
     model = _algo_class(algo)("MlpPolicy", vec, seed=tr["seed"], verbose=0, **hp)
-    model.set_logger(configure(str(out), formats))
+    model.set_logger(Logger(str(out), outputs))
     callbacks = []
     n = tr["n_envs"]
     if tr["checkpoint_freq"] > 0:
         callbacks.append(CheckpointCallback(save_freq=max(tr["checkpoint_freq"] // n, 1),
                                             save_path=str(out / "checkpoints"), name_prefix=algo))
     if tr["eval_freq"] > 0 and tr["n_eval_episodes"] > 0:
-        eval_env = VecMonitor(sb3_vec_env(TrainCrashVectorEnv(num_envs=1, **env_kw)))
+        # the same wrapper chain as the training env (SB3 syncs VecNormalize layer by layer)
+        eval_env = VecMonitor(_design_log_wrapper(sb3_vec_env(TrainCrashVectorEnv(num_envs=1, **env_kw)), []))
+        if isinstance(vec, VecNormalize):  # EvalCallback syncs the statistics; rewards stay raw
+            eval_env = VecNormalize(eval_env, training=False, norm_obs=nm["obs"], norm_reward=False)
         eval_env.seed(tr["seed"] + 10_000)
         callbacks.append(EvalCallback(eval_env, eval_freq=max(tr["eval_freq"] // n, 1),
                                       n_eval_episodes=tr["n_eval_episodes"], deterministic=True,
                                       best_model_save_path=str(out / "best"), log_path=str(out / "eval"),
                                       verbose=0))
-    model.learn(total_timesteps=tr["total_timesteps"], callback=callbacks or None, progress_bar=False)
+    # SB3's bar (tqdm + rich, both dependencies): simulations done of total, rate, time left; on a
+    # non-terminal stderr it stays off and the logger's tables (every rollout) are the progress
+    bar = tr["progress_bar"] and not quiet and sys.stderr.isatty()
+    model.learn(total_timesteps=tr["total_timesteps"], callback=callbacks or None, progress_bar=bar)
     model.save(out / "model")
+    if isinstance(vec, VecNormalize):
+        vec.save(str(out / "vecnormalize.pkl"))  # VecNormalize.load(path, venv) to evaluate the model
     # the policy's design in the config's own scenario (fixed context), simulated once more
     probe = TrainCrashVectorEnv(num_envs=1, **{**env_kw, "scenario": "fixed"})
     obs, _ = probe.reset(seed=tr["seed"])
+    if isinstance(vec, VecNormalize):
+        obs = vec.normalize_obs(obs)
     action, _ = model.predict(obs, deterministic=True)
     rewards, infos, *_ = probe.step_lists(action)
     ok = [r for r in log if r["tcss"] is not None]
@@ -198,7 +236,8 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
     summary = {"algo": algo, "simulations": len(log), "policy_design": infos[0]["design"],
                "policy_tcss": infos[0]["tcss"], "policy_status": infos[0]["status"],
                "best_seen_tcss": best["tcss"] if best else None, "best_seen_design": best["design"] if best else None,
-               "best_seen_at": best["sim"] if best else None, "tensorboard": _tensorboard_available()}
+               "best_seen_at": best["sim"] if best else None, "tensorboard": _tensorboard_available(),
+               "normalize": nm}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str), encoding="utf-8")
     with open(out / "designs.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)

@@ -13,6 +13,17 @@ training:
   eval_freq: 512
   n_eval_episodes: 1
   checkpoint_freq: 1024
+normalize:               # SB3 VecNormalize over the training env (default: rewards on)
+  # Why: a scored paper run pays about -37 to -51, a failed one -failure_tcss = -1000. In a short
+  # PPO run 3.9 % of the simulations failed (clipped actions pile up in the derailing corner),
+  # ep_rew_mean fell to -110 and the value loss reached 1.7e4: the rare -1000s set the scale of
+  # the value targets and the advantages. Scaling by the running std of the reward (one-step
+  # episodes: the return is the reward) and clipping at clip_reward std keeps both O(1) while
+  # failures stay the worst outcome. obs: false, the context is already normalised to [-1, 1].
+  # Alternative: env.penalty: worst (1.5 x the worst scored TCSS instead of a fixed 1000).
+  reward: true
+  obs: false
+  clip_reward: 10.0
 hyperparameters:         # passed to stable_baselines3.SAC
   learning_rate: 3.0e-4
   buffer_size: 20000

@@ -477,7 +477,7 @@ def _worker(storage_url: str, study_name: str, base_raw: dict, cases: list[Case]
         trial.set_user_attr("row", row)
         trial.set_user_attr("status", result.status)
         done += 1
-        if progress:
+        if progress and not sys.stderr.isatty():  # on a terminal the bar (StudyProgress) shows it
             t = "" if result.tcss is None else f"TCSS {result.tcss:.3f}"
             print(f"  {key}: {result.status} {t} ({result.wall_time:.1f} s)", file=sys.stderr, flush=True)
         return float(result.tcss) if result.tcss is not None else FAILURE_TCSS
@@ -584,14 +584,17 @@ def run_study(name: str, config="paper", *, out: str | os.PathLike = "runs/studi
                   f"({workers} worker{'s' if workers > 1 else ''})", file=sys.stderr, flush=True)
         computed = 0
         if waiting:
+            from .progress import StudyProgress
+
             args = (storage, skey, base.model_dump(mode="python"), cases, cfg_hash)
-            if workers == 1:
-                computed = _worker(*args, None, progress)
-            else:
-                threads = max(1, (os.cpu_count() or 1) // workers)
-                ctx = mp.get_context("spawn")  # no fork after a Numba thread pool exists
-                with ctx.Pool(workers) as pool:
-                    computed = sum(pool.starmap(_worker, [args + (threads, progress)] * workers))
+            with StudyProgress(storage, skey, len(cases) - len(reused), f"study {n}", enabled=progress):
+                if workers == 1:
+                    computed = _worker(*args, None, progress)
+                else:
+                    threads = max(1, (os.cpu_count() or 1) // workers)
+                    ctx = mp.get_context("spawn")  # no fork after a Numba thread pool exists
+                    with ctx.Pool(workers) as pool:
+                        computed = sum(pool.starmap(_worker, [args + (threads, progress)] * workers))
         study = optuna.load_study(study_name=skey, storage=open_storage(storage))
         rows = dict(reused)
         for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):

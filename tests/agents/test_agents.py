@@ -81,6 +81,9 @@ def test_train_sb3_end_to_end(tmp_path, algo, extra):
     assert (out / "eval" / "evaluations.npz").is_file() and (out / "progress.csv").is_file()
     if not summary["tensorboard"]:
         assert "'tensorboard' package is not installed" in res.stderr
+    else:  # in the folder the docs name, not the output root
+        assert list((out / "tb").glob("events.out.tfevents.*")) and not list(out.glob("events.out.tfevents.*"))
+    assert summary["normalize"]["reward"] is True and (out / "vecnormalize.pkl").is_file()  # default
     with open(out / "designs.csv", newline="") as fh:
         designs = list(csv.DictReader(fh))
     assert len(designs) == summary["simulations"]
@@ -114,3 +117,17 @@ def test_bad_flags_are_refused_before_any_simulation(tmp_path):
     assert "training.n_env: unknown key; did you mean 'n_envs'?" in r.stderr
     r = run("evaluate.py", "--methods", "random", "dqn", "--budget", "1", ok=False)
     assert r.returncode == 2 and "['dqn']: must be among" in r.stderr and "--budget 1: must be >= 2" in r.stderr
+
+
+def test_analysis_extras_read_a_study(tmp_path):
+    """The [viz] pieces the README names work on a study's storage (no simulation needed)."""
+    pytest.importorskip("pandas")
+    pytest.importorskip("plotly")
+    import optuna
+
+    study = optuna.create_study(storage=f"sqlite:///{tmp_path / 'study.db'}", study_name="s")
+    study.optimize(lambda t: (t.suggest_float("tube_force", 1.05e6, 2e6) - 1.4e6) ** 2, n_trials=5)
+    df = study.trials_dataframe()
+    assert len(df) == 5 and "params_tube_force" in df.columns
+    fig = optuna.visualization.plot_optimization_history(study)
+    assert fig.data
