@@ -122,9 +122,9 @@ def make_objective(space, base, *, failure_tcss: float, two_objective: bool, n_t
     COMPLETE trials; a trial beyond it is PRUNED before it simulates (see the module docstring)."""
     import optuna
 
-    from crash_env.batch import design_configs
-    from crash_env.simulate import simulate
+    import crash_env
 
+    prob = crash_env.problem(base, space)  # one declaration: space, objectives, constraints
     failure_acc = 10.0 * base.tcss.acceleration_limit
     worker = f"{socket.gethostname()}:{os.getpid()}"
 
@@ -134,16 +134,19 @@ def make_objective(space, base, *, failure_tcss: float, two_objective: bool, n_t
             trial.set_user_attr("skipped", SKIPPED_BUDGET)
             raise optuna.TrialPruned(SKIPPED_BUDGET)
         design = space.suggest(trial)
-        (cfg,) = design_configs([design], space, base, partial=False)
-        result = simulate(cfg)
+        result = prob.simulate(design)
         trial.set_user_attr("status", result.status)
         trial.set_user_attr("design", design)
-        ok = result.ok and result.tcss is not None and math.isfinite(result.tcss)
-        tcss = float(result.tcss) if ok else failure_tcss
+        values = prob.objective_values(result)
+        ok = values["tcss"] is not None and math.isfinite(values["tcss"])
+        tcss = values["tcss"] if ok else failure_tcss
         trial.set_user_attr("penalised", not ok)
+        # how far the run came to its failure limits (max ratio - 1; <= 0 inside every limit)
+        cons = prob.constraint_values(result)["max"] - 1.0
+        trial.set_user_attr("constraint", cons if math.isfinite(cons) else None)
         if not two_objective:
             return tcss
-        acc = leading_car_acceleration(result) if ok else failure_acc
+        acc = values["lead_car_acceleration"] if ok else failure_acc
         return tcss, acc
 
     return objective
@@ -205,6 +208,9 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help=f"RDB storages: heartbeat interval in s (default {HEARTBEAT_S}); a trial is stale "
                         "(its worker presumed dead, the trial failed and retried) after twice that")
     p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (trials done of --n-trials, best so far, time left; quiet when "
+                        "stderr is not a terminal: one refresh a minute)")
     args = p.parse_args(argv)
     problems = []
     if args.sampler not in SAMPLERS:
@@ -256,22 +262,32 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     study.set_user_attr("optuna_version", optuna.__version__)
     done = len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
     if done < args.n_trials:
-        if args.n_workers == 1:
-            _worker(args, 0, None)
-        else:
-            threads = max(1, (os.cpu_count() or 1) // args.n_workers)
-            ctx = mp.get_context("spawn")  # no fork after a Numba thread pool exists
-            procs = [ctx.Process(target=_worker, args=(args, k, threads)) for k in range(args.n_workers)]
-            for pr in procs:
-                pr.start()
-            for pr in procs:
-                pr.join()
-            bad = [pr.exitcode for pr in procs if pr.exitcode != 0]
-            if bad:
-                print(f"warning: {len(bad)} worker(s) exited with {bad}; rerun the same command to resume",
-                      file=sys.stderr)
+        from crash_env.progress import StudyProgress
+
+        # trials done of --n-trials, best so far and time left, read from the storage (every worker)
+        bar = StudyProgress(args.storage, args.study_name, args.n_trials, args.study_name,
+                            enabled=not args.no_progress)
+        with bar:
+            _run_workers(args)
     study = optuna.load_study(study_name=args.study_name, storage=open_storage(args.storage, args.heartbeat))
     return write_outputs(study, space, base, args)
+
+
+def _run_workers(args: argparse.Namespace) -> None:
+    if args.n_workers == 1:
+        _worker(args, 0, None)
+    else:
+        threads = max(1, (os.cpu_count() or 1) // args.n_workers)
+        ctx = mp.get_context("spawn")  # no fork after a Numba thread pool exists
+        procs = [ctx.Process(target=_worker, args=(args, k, threads)) for k in range(args.n_workers)]
+        for pr in procs:
+            pr.start()
+        for pr in procs:
+            pr.join()
+        bad = [pr.exitcode for pr in procs if pr.exitcode != 0]
+        if bad:
+            print(f"warning: {len(bad)} worker(s) exited with {bad}; rerun the same command to resume",
+                  file=sys.stderr)
 
 
 def atomic_output(path: Path, write, mode: str = "w") -> None:
