@@ -145,9 +145,10 @@ devices:
   heading_coupler:
     height: 1.0                 # [assumption] coupler axis height (CRH-type 1000 mm)
     length: 1.9                 # [assumption] end plane to coupling face
-    pivot_setback: 0.5          # [assumption] pivot 0.5 m behind the end plane (no vendor figure; EN 16019 leaves
-                                #   it to the vehicle): the locked pair's bar is 2 (1.9 + 0.5) = 4.8 m and keeps
-                                #   2.0 m at the pair's full 2.81 m travel
+    pivot_setback: 1.0          # [assumption] pivot 1.0 m behind the end plane (no vendor figure; EN 16019 leaves
+                                #   it to the vehicle): the least setback for which the locked pair's bar,
+                                #   2 (1.9 + 1.0) = 5.8 m, keeps 0.5 m at the full travel of the longest tube the
+                                #   design spaces allow (2.5 m: pair travel 5.2 m)
     swing: &swing               # [assumption] MODEL.md 6 coupler geometry (Zhou et al.; VSD 56(9) 2018: max-angle,
                                 #   plunger springs); no vendor figure found
       vertical_limit: 0.1047    # 6 deg: ~ +/-60 mm suspension travel over a 2 m bar plus vertical curves

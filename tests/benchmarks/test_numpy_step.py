@@ -40,7 +40,7 @@ def fast():
     """configs/small.yaml at 25 m/s: with the coupler bars and the anti-climbers in series with
     the crush zone, the 48 km/h case closes no car end within its 0.3 s (nor later), and the
     comparison must cover the car-end law."""
-    return pack(crash_env.load_config(SMALL, ["scenario.impact_speed=25"]))
+    return pack(crash_env.load_config(SMALL, ["scenario.impact_speed=25", "track.max_impact_speed=25"]))
 
 
 @pytest.fixture(scope="module")

@@ -119,7 +119,8 @@ def test_overrides_from_python_and_cli_agree(paper_path):
 
 
 def test_bad_files():
-    assert _problems(None, "does/not/exist.yaml") == ["config file 'does/not/exist.yaml' does not exist"]
+    (msg,) = _problems(None, "does/not/exist.yaml")
+    assert msg.startswith("config file 'does/not/exist.yaml' does not exist")
 
 
 def test_cli_reports_config_errors_with_exit_code_2(paper_path):

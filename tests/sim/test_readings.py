@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SMALL = ROOT / "configs" / "small.yaml"
 PAPER = ROOT / "configs" / "paper.yaml"
 #: small trains at 20 m/s: the cab ends crush at the heading interface within 0.3 s
-CRUSHING = {"scenario.impact_speed": 20.0}
+CRUSHING = {"scenario.impact_speed": 20.0, "track.max_impact_speed": 20.0}
 
 
 # ---- item 5: car-end crush per vehicle -----------------------------------------------------------
