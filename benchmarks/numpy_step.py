@@ -397,15 +397,7 @@ def _interfaces(p, x, v, ist, f):
             appr = p.if_rest[k, 1] - (pb1[0] - pa1[0])
             sac = st[S.I_AC:S.I_AC + dv.ANTI_CLIMBER_NSTATE]
             dz = pb1[2] - pa1[2]
-            if dv.anti_climber_in_window(acp, dz):
-                xb = dv.anti_climber_bottom(acp)
-                stack = appr - xb
-                xcz = max(sce[dv.ES_XMAX], approach, stack, 0.0)
-                xac = min(appr - xcz, xb)
-                fa = dv.anti_climber_force(acp, sac, xac)
-                st[S.I_ACX] = xac
-            else:  # plates apart: unloaded
-                st[S.I_ACX] = sac[dv.AS_DMAX] - sac[dv.AS_FMAX] / acp[dv.AP_KA]
+            fa, stack, st[S.I_ACX] = dv.anti_climber_series(acp, sac, appr, approach, sce[dv.ES_XMAX], dz)
             was = sac[dv.AS_ENGAGED]
             fi = dv.anti_climber_interlock(acp, sac, fa, dz)
             if was > 0.5 and sac[dv.AS_ENGAGED] < 0.5:

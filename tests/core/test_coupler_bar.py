@@ -133,3 +133,20 @@ def test_swing_stop_bounds_the_offset():
     assert w.max() > 0.95 * L * math.tan(limit)  # it does reach the stop
     assert w.max() <= 1.02 * L * math.tan(limit)  # the impact on the stop overshoots by < 2 %
     assert w[-1] <= L * math.tan(limit + F * L / (2 * ks)) * (1 + 1e-3)  # at rest: the stop's deflection only
+
+
+def test_pivot_friction_resists_the_turning():
+    """With pivot friction the torque grows by at most mu |F| r, in the sense of the relative
+    turning rate (it dissipates: torque times rate > 0 for the friction part)."""
+    p = _params(kc=0.0, limit=1.0, ks=0.0)
+    p[cd.CP_MU] = 0.2
+    out = np.zeros(cd.BAR_NOUT)
+    d = np.array([L, 0.0, 0.0])
+    for rate in (1e-3, 0.05, -0.05, 2.0):
+        dd = np.array([0.0, 0.0, rate * L])  # the bar turns vertically at `rate` against still carbodies
+        cd.coupler_bar(p, d, dd, np.zeros(4), np.zeros(4), np.zeros(4), F, out)
+        for t in (out[cd.BO_TA], out[cd.BO_TB]):
+            assert t * rate > 0.0
+            assert abs(t) <= 0.2 * F * p[cd.CP_RP] * (1 + 1e-12)
+        assert out[cd.BO_SA] == out[cd.BO_SB] == 0.0  # no horizontal turning, no horizontal torque
+    assert abs(out[cd.BO_TA]) == pytest.approx(0.2 * F * p[cd.CP_RP], rel=1e-4)  # 2 rad/s: saturated

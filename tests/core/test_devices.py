@@ -273,3 +273,20 @@ def test_coupler_axis_rotates_with_car_ends():
     assert out[1] > axis[1]  # a positive turn goes towards +y
     cd.buckled_axis(axis, -0.05, out)
     assert out[1] < axis[1]
+
+
+def test_anti_climber_in_series_with_the_crush_zone(dev, paper_config):
+    """Out of the plate window nothing; inside it the pair's own compression is the face approach
+    less the crush zone's deformation, never beyond its bottom (then it pushes the crush zone)."""
+    ac = paper_config.devices.anti_climber
+    p = dev.anti_climber
+    xb = cd.anti_climber_bottom(p)
+    s = md.new_anti_climber_state()
+    f, stack, xac = cd.anti_climber_series(p, s, xb + 0.2, -0.5, 0.0, 1.1 * ac.plate_height)
+    assert f == 0.0 and stack < -1e299  # plates apart
+    f, stack, xac = cd.anti_climber_series(p, s, xb + 0.2, -0.5, 0.0, 0.0)
+    assert (f, stack, xac) == (pytest.approx(ac.steady_force), pytest.approx(0.2), xb)  # solid block
+    # the faces part 0.1 m after the crush zone kept 0.11 m: the pair unloads elastically by 0.01 m
+    f, stack, xac = cd.anti_climber_series(p, s, xb + 0.1, -0.5, 0.11, 0.0)
+    assert xac == pytest.approx(xb - 0.01)
+    assert f == pytest.approx(ac.steady_force - ac.contact_stiffness * 0.01, rel=1e-9)

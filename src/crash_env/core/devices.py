@@ -364,6 +364,14 @@ def swing_torque(kc, ks, limit, angle):
     return t, e
 
 
+@njit(cache=True)
+def _pivot_friction(limit, rate):
+    """Regularised Coulomb friction torque [N m] of a pivot turning at ``rate`` [rad/s] (same sign:
+    the pivot torque resists the turning), ``limit`` = mu |F| r."""
+    w = PIVOT_FRICTION_RATE
+    return limit * rate / math.sqrt(rate * rate + w * w)
+
+
 #: out[...] of coupler_bar (float64, length BAR_NOUT)
 BO_FX, BO_FY, BO_FZ = 0, 1, 2  # transverse force on pivot B, global [N] (pivot A gets the opposite)
 BO_TA, BO_TB = 3, 4  # vertical pivot torques T_a, T_b [N m]: carbody c gets the pitch moment -h_c T_c
@@ -409,25 +417,10 @@ def coupler_bar(p, d, dd, slopes, rates, ang0, axial, out):
     sb, fb = swing_torque(p[CP_KCH], p[CP_KS], p[CP_TH], phbb)
     if p[CP_MU] > 0.0:
         tf = p[CP_MU] * abs(axial) * p[CP_RP]
-        w = PIVOT_FRICTION_RATE
-        for i in range(4):
-            if i == 0:
-                r = thd - rates[0]
-            elif i == 1:
-                r = thd - rates[1]
-            elif i == 2:
-                r = phd - rates[2]
-            else:
-                r = phd - rates[3]
-            t = tf * r / math.sqrt(r * r + w * w)
-            if i == 0:
-                ta += t
-            elif i == 1:
-                tb += t
-            elif i == 2:
-                sa += t
-            else:
-                sb += t
+        ta += _pivot_friction(tf, thd - rates[0])
+        tb += _pivot_friction(tf, thd - rates[1])
+        sa += _pivot_friction(tf, phd - rates[2])
+        sb += _pivot_friction(tf, phd - rates[3])
     tv = ta + tb
     th = sa + sb
     out[BO_FX] = tv * dz / rv + th * dy / rh
@@ -557,6 +550,27 @@ def anti_climber_bottom(p):
 def anti_climber_in_window(p, dz):
     """True while the toothed plates overlap vertically (|offset| below the plate height)."""
     return abs(dz) < p[AP_H]
+
+
+@njit(cache=True)
+def anti_climber_series(p, s, face_approach, end_approach, crush_max, dz):
+    """The anti-climber pair in series with the cab crush zone behind it; updates s.
+
+    face_approach: approach of the two faces [m]; end_approach: of the end planes beyond first
+    touch [m]; crush_max: the crush zone's largest deformation so far [m]; dz: vertical offset of
+    the faces [m]. Out of the plate window the faces carry nothing and whatever the pair stored is
+    released. Inside it the pair's own compression is the face approach less the crush zone's
+    (plastic) deformation, at most its bottom (:func:`anti_climber_bottom`): beyond that it is a
+    solid block pushing the crush zone. Returns (force [N], stack [m]: face approach beyond the
+    bottom, -1e300 out of the window, compression used [m]).
+    """
+    if not anti_climber_in_window(p, dz):
+        return 0.0, -1e300, s[AS_DMAX] - s[AS_FMAX] / p[AP_KA]
+    xb = anti_climber_bottom(p)
+    stack = face_approach - xb
+    xcz = max(crush_max, end_approach, stack, 0.0)
+    xac = min(face_approach - xcz, xb)
+    return anti_climber_force(p, s, xac), stack, xac
 
 
 @njit(cache=True)

@@ -469,7 +469,7 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
             # less the crush zone's (plastic) deformation
             fa = 0.0
             fi = 0.0
-            stack = -1e300
+            stack = -1e300  # no anti-climber stack pushing the crush zone
             if p.if_kind[k] == 0:
                 acp = p.ac_par[k]
                 _point(p, a, 1, 0, k, x, v, pa, va)
@@ -477,15 +477,7 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
                 appr = p.if_rest[k, 1] - (pb[0] - pa[0])
                 sac = st[I_AC:I_AC + dv.ANTI_CLIMBER_NSTATE]
                 dz = pb[2] - pa[2]
-                if dv.anti_climber_in_window(acp, dz):
-                    xb = dv.anti_climber_bottom(acp)
-                    stack = appr - xb
-                    xcz = max(sce[dv.ES_XMAX], approach, stack, 0.0)
-                    xac = min(appr - xcz, xb)
-                    fa = dv.anti_climber_force(acp, sac, xac)
-                    st[I_ACX] = xac
-                else:  # plates apart: unloaded, whatever it stored is released
-                    st[I_ACX] = sac[dv.AS_DMAX] - sac[dv.AS_FMAX] / acp[dv.AP_KA]
+                fa, stack, st[I_ACX] = dv.anti_climber_series(acp, sac, appr, approach, sce[dv.ES_XMAX], dz)
                 was = sac[dv.AS_ENGAGED]
                 fi = dv.anti_climber_interlock(acp, sac, fa, dz)
                 if was > 0.5 and sac[dv.AS_ENGAGED] < 0.5:

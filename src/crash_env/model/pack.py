@@ -368,8 +368,7 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
     # spring). Vertical rows carry a bump stop (compression), a lifting stop (extension) and the
     # push-only spring of the row: an air spring or a seated coil spring carries no tension, so
     # beyond its static deflection (slack) its linear force is cancelled in the loop.
-    stop_G = []
-    stop_par = np.zeros((nc, 2 * 3 + 8, 4))
+    stop_G, stop_par = [], []
     for c, vm in enumerate(vms):
         rows = []
         names = {e.name: i for i, e in enumerate(vm.elements)}
@@ -384,12 +383,12 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
                 rows.append((vm.G[names[f"primary w{w} {side} z"]], stops.primary_vertical_clearance,
                              stops.primary_vertical_extension_clearance, vm.elements[names[f"primary w{w} {side} z"]]))
         stop_G.append(np.array([r[0] for r in rows]))
-        for i, (row, cc, ce, el) in enumerate(rows):
-            # the row's elongation is measured from u_ref; the spring goes slack where its own
-            # compression G (x - du) (zero force, with the attitude preload) reaches zero
-            slack = float(row @ du_all[c] - row @ u_ref[c])
-            stop_par[c, i] = (cc, ce, 0.0 if el is None else el.stiffness, slack)
+        # the row's elongation is measured from u_ref; the spring goes slack where its own
+        # compression G (x - du) (zero force, with the attitude preload) reaches zero
+        stop_par.append([(cc, ce, 0.0 if el is None else el.stiffness, float(row @ du_all[c] - row @ u_ref[c]))
+                         for row, cc, ce, el in rows])
     stop_G = np.ascontiguousarray(np.stack(stop_G))
+    stop_par = np.ascontiguousarray(np.array(stop_par, dtype=float))
     stop_e0 = np.einsum("csd,cd->cs", stop_G, u_ref)
 
     # ---- interfaces ---------------------------------------------------------------------------------
