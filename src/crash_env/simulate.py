@@ -106,7 +106,9 @@ class History:
     Names: ``"<car>/<channel>"`` (car e.g. "moving A1"; channels vx, ax, dz, pitch, dy, yaw,
     lift), ``"<interface>/<channel>"`` (interface "heading" or e.g. "moving A1-A2"; channels
     coupler_force, coupler_compression, anticlimber_force, anticlimber_approach, end_force,
-    end_crush (the pair's approach of the end planes beyond first touch, negative while apart),
+    end_crush (the pair's crush-zone deformation: the approach of the end planes beyond first
+    touch or, at the heading interface, of the solid anti-climbers beyond their stroke, whichever
+    goes further; negative while apart),
     end_dz (vertical offset of end b relative to end a: at the heading interface, standing cab
     end minus moving cab end, global z), interlock_force), ``"energy/<term>"`` [J] and
     ``"momentum/x"`` (all bodies, global x) [kg m/s].
@@ -594,9 +596,10 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
                     f"{', '.join(lifted)}: derailment is likely (the run kept the wheelsets laterally on the table)")
     for k, itf in enumerate(layout.interfaces):
         zl = config.car_ends.cab.length if itf.kind == "heading" else config.car_ends.intermediate.length
-        xmax = float(ist[k, _sim.I_CE + _dev.ES_XMAX])
-        if xmax > zl:
-            warn.append(f"car-end crush {xmax:.3f} m at {if_names[k]} exceeds the crush-zone length {zl} m")
+        # each end has its own crush zone: its share of the pair's crush (half, at equal force)
+        own = 0.5 * approach[k]
+        if own > zl:
+            warn.append(f"car-end crush {own:.3f} m of each end at {if_names[k]} exceeds the crush-zone length {zl} m")
     settings = {"wheel_lift_limit_m": wl_limit, "crush_limit_m": tc.crush_limit,
                 "acceleration_limit_m_s2": tc.acceleration_limit, "acceleration_window_s": tc.acceleration_window,
                 "vehicles": tc.vehicles, "crush_reading": tc.crush_reading,
