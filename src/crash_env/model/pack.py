@@ -284,6 +284,27 @@ def _pack_track(config: Config, tm, rigid: bool) -> _TrackPart:
     return _TrackPart(tr_par, tr_Ys, tr_YsT, tr_omega2, lu_v, lu_l, omega_track)
 
 
+def _solve_on_supports(Kbb: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """``Kbb u = f`` for a vehicle whose wheelsets are held at z = 0: Kbb is singular, the vehicle
+    being free along x and y, in yaw and in roll about the line through the wheelset centres (no
+    spring ties it to the ground). Static loads that are vertical (gravity, the supports' reaction)
+    do no work on those four rigid modes, so the system is consistent; the solution taken is the one
+    without rigid displacement (minimum norm), through the symmetric eigen-decomposition. An LU
+    solve of the singular matrix returned that answer or 'singular' depending on the BLAS kernel's
+    rounding (machine-dependent); this does not."""
+    w, V = np.linalg.eigh(0.5 * (Kbb + Kbb.T))
+    rigid = np.abs(w) <= 1e-9 * np.abs(w).max()
+    if rigid.sum() != 4:
+        raise ValueError(f"the vehicle on its wheelset supports has {int(rigid.sum())} rigid modes instead of 4 "
+                         f"(x, y, yaw, roll): a suspension stiffness is zero or missing")
+    fr = V[:, rigid].T @ f
+    if np.abs(fr).max() > 1e-9 * max(np.abs(f).max(), 1.0):
+        raise ValueError("the static load on the vehicle has a component along a rigid mode (x, y, yaw, roll): "
+                         "it cannot be at rest")
+    Ve = V[:, ~rigid]
+    return Ve @ ((Ve.T @ f) / w[~rigid])
+
+
 def _car_at_rest(car, vm, g, tm, rigid: bool, nk: int, n_track: int, body, w_z, tabs, tab_keys, lu_v, lu_l):
     """One car at rest on its track section (paper Eq. 1-8): (wheel loads (4,), wheelset
     positions along the section (4,), vertical and lateral track state, vehicle displacements
@@ -292,7 +313,7 @@ def _car_at_rest(car, vm, g, tm, rigid: bool, nk: int, n_track: int, body, w_z, 
     rails apart laterally: two passes settle the lateral rail deflection and the approach
     together (the track is linear, the contact nearly so)."""
     Kbb = vm.K[np.ix_(body, body)]
-    ub = np.linalg.solve(Kbb, g[body])
+    ub = _solve_on_supports(Kbb, g[body])
     u = np.zeros(N_DOF)
     u[body] = ub
     reaction = vm.K @ u - g  # force the supports must supply
@@ -323,7 +344,7 @@ def _car_at_rest(car, vm, g, tm, rigid: bool, nk: int, n_track: int, body, w_z, 
         rail_y = Yw @ ql[:nk]
     u = np.zeros(N_DOF)
     u[w_z] = uw
-    u[body] = np.linalg.solve(Kbb, g[body] - vm.K[np.ix_(body, w_z)] @ uw)
+    u[body] = _solve_on_supports(Kbb, g[body] - vm.K[np.ix_(body, w_z)] @ uw)
     return loads, ws_s, q, ql, u
 
 
