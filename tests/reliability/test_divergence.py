@@ -7,6 +7,7 @@ fuzz run of random extreme designs (within the hard bounds) ends with every outc
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
 
 import numpy as np
@@ -14,6 +15,7 @@ import pytest
 
 import crash_env
 from crash_env.core import simulation as core
+from crash_env.core.layout import DOF_X, N_RIGID
 from crash_env.env import DEFAULT_FAILURE_TCSS
 from crash_env.simulation import OK_STATUSES, SimulationError, _MESSAGES, simulate, simulate_batch
 
@@ -26,12 +28,34 @@ DIVERGES = {"devices.anti_climber.height": 1e308}  # the faces meet at an infini
 RUNS_AWAY = {"scenario.carbody_raise": 1.2}  # a carbody 1.2 m above its static height: past the 1 m bound
 UNSUPPORTED_RAILS = {"track.pad.vertical_stiffness": 1e-300}  # rails without pads: kinetic energy x 4000 in
 # one step, a numerical blow-up (reported 'runaway' before the kinetic-energy bound), now 'diverged'
-OFF_TRACK = {"suspension.primary.stiffness.z": 1e-300}
+
+
+def _start_at_the_section_end(monkeypatch):
+    """No schema-valid config moves a wheelset off its section (the section is sized for the
+    fastest car, docs/model.md 3), so the off-track case starts the moving car 5 cm short of the
+    end of its section (every body shifted along x: no spring is loaded): the compiled loop's check
+    and simulate's reporting are what is tested."""
+    import crash_env.simulation as sim
+
+    real = sim.prepare
+
+    def prepare(config):
+        packed, info = real(config)
+        x0 = info.x0.copy()
+        c = int(np.flatnonzero(info.v0[:, DOF_X])[0])  # the moving car
+        shift = float(packed.tr_len) - float(np.max(packed.ws_s[c])) - 0.05
+        x0[c, DOF_X:DOF_X + N_RIGID + 4] += shift  # carbody, frames, wheelsets
+        return packed, dataclasses.replace(info, x0=x0)
+
+    monkeypatch.setattr(sim, "prepare", prepare)
 
 
 @pytest.mark.parametrize("extra, status", [(DIVERGES, "diverged"), (UNSUPPORTED_RAILS, "diverged"),
-                                           (RUNS_AWAY, "runaway"), (OFF_TRACK, "off_track")])
-def test_failed_runs_are_statuses_and_check_raises(extra, status):
+                                           (RUNS_AWAY, "runaway"), (None, "off_track")])
+def test_failed_runs_are_statuses_and_check_raises(extra, status, monkeypatch):
+    if extra is None:
+        _start_at_the_section_end(monkeypatch)
+        extra = {}
     res = simulate(PAPER, {**TINY, **extra})
     assert res.status == status and not res.ok and res.tcss is None
     assert res.message == _MESSAGES[status]
@@ -40,6 +64,14 @@ def test_failed_runs_are_statuses_and_check_raises(extra, status):
     with pytest.raises(SimulationError, match=f"simulation {status} at t = ") as err:
         simulate(PAPER, {**TINY, **extra}, check=True)
     assert err.value.result.status == status
+
+
+def test_a_vehicle_that_cannot_rest_is_refused_before_running():
+    """A zero primary vertical stiffness leaves the bogie frames without support: the static start
+    has no solution, and the config is refused (it used to pack through a singular LU solve whose
+    garbage start then ran off the track)."""
+    with pytest.raises(crash_env.ConfigError, match="cannot rest on its wheelsets"):
+        simulate(PAPER, {**TINY, "suspension.primary.stiffness.z": 1e-300})
 
 
 def test_an_arithmetic_error_in_the_compiled_loop_is_a_diverged_status(monkeypatch, tiny_config):

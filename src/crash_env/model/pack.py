@@ -289,18 +289,18 @@ def _solve_on_supports(Kbb: np.ndarray, f: np.ndarray) -> np.ndarray:
     being free along x and y, in yaw and in roll about the line through the wheelset centres (no
     spring ties it to the ground). Static loads that are vertical (gravity, the supports' reaction)
     do no work on those four rigid modes, so the system is consistent; the solution taken is the one
-    without rigid displacement (minimum norm), through the symmetric eigen-decomposition. An LU
+    without rigid displacement (minimum norm), through the symmetric eigen-decomposition; a load
+    along a mode without stiffness (a zero suspension stiffness) is refused. An LU
     solve of the singular matrix returned that answer or 'singular' depending on the BLAS kernel's
     rounding (machine-dependent); this does not."""
     w, V = np.linalg.eigh(0.5 * (Kbb + Kbb.T))
-    rigid = np.abs(w) <= 1e-9 * np.abs(w).max()
-    if rigid.sum() != 4:
-        raise ValueError(f"the vehicle on its wheelset supports has {int(rigid.sum())} rigid modes instead of 4 "
-                         f"(x, y, yaw, roll): a suspension stiffness is zero or missing")
+    # a mode 1e12 times softer than the stiffest is one without stiffness (the rigid modes sit at
+    # rounding level, ~1e-16 of it); more than four of them where a suspension stiffness is zero
+    rigid = np.abs(w) <= 1e-12 * np.abs(w).max()
     fr = V[:, rigid].T @ f
-    if np.abs(fr).max() > 1e-9 * max(np.abs(f).max(), 1.0):
-        raise ValueError("the static load on the vehicle has a component along a rigid mode (x, y, yaw, roll): "
-                         "it cannot be at rest")
+    if fr.size and np.abs(fr).max() > 1e-9 * np.abs(f).max():
+        raise ValueError(f"the vehicle cannot rest on its wheelsets: the static load acts along {int(rigid.sum()) - 4} "
+                         f"mode(s) without stiffness (a vertical suspension stiffness is zero)")
     Ve = V[:, ~rigid]
     return Ve @ ((Ve.T @ f) / w[~rigid])
 
