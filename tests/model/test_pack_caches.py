@@ -44,3 +44,34 @@ def test_the_finite_check_still_sees_a_shared_array_that_is_not_the_checked_one(
     bad = np.zeros(3)
     bad[1] = np.nan
     assert not caches.known_finite(caches.shared_array({}, "k", lambda: bad))  # not finite: never marked
+
+
+#: device values a design or a user may change: none of them may be read by the shared,
+#: design-independent part of a pack (pack._FixedPart) except the coupler lengths, which are in its key
+DEVICE_CHANGES = [
+    {"devices.heading_coupler.collapse_tube.force": 1.2e6, "devices.heading_coupler.collapse_tube.stroke": 1.62},
+    {"devices.intermediate_coupler.overload": "shear"},
+    {"devices.anti_climber.height": 1.1, "devices.anti_climber.protrusion": 0.45},
+    {"devices.heading_coupler.pivot_setback": 0.7, "devices.heading_coupler.height": 1.05},
+    {"devices.stops.secondary_vertical_clearance": 0.05, "devices.stops.stiffness": 2e8},
+    {"devices.intermediate_coupler.length": 0.6},
+    {"devices.heading_coupler.length": 2.0},
+]
+
+
+@pytest.mark.parametrize("change", DEVICE_CHANGES, ids=lambda c: ",".join(k.split(".", 1)[1] for k in c))
+def test_a_pack_that_reuses_the_design_independent_part_equals_a_cold_one(paper_path, change):
+    base = crash_env.load_config(paper_path)
+    design = crash_env.load_config(paper_path, change)
+    pb, _ = pack(base)
+    warm, warm_info = pack(design)  # the fixed part comes from the cache whenever its key matches
+    if "length" not in next(iter(change)).rsplit(".", 1)[-1]:
+        assert warm.K is pb.K and warm.f_const is pb.f_const  # shared, not rebuilt
+    caches.clear_caches()
+    cold, cold_info = pack(design)
+    for name in cold._fields:
+        a, b = getattr(cold, name), getattr(warm, name)
+        assert np.asarray(a).dtype == np.asarray(b).dtype and np.array_equal(a, b), name
+    for name in ("x0", "v0", "wheel_loads"):
+        assert np.array_equal(getattr(cold_info, name), getattr(warm_info, name)), name
+    assert (cold_info.stable_step, cold_info.step_elements) == (warm_info.stable_step, warm_info.step_elements)

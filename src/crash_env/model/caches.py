@@ -15,7 +15,7 @@ import numpy as np
 from ..files import atomic_write
 
 __all__ = ["clear_caches", "cache_dir", "cached", "key", "profile_stamp", "tables_from_disk", "shared_array",
-           "known_finite", "TABLES", "TRACK", "EIG", "VEHICLES", "STATIC", "STEPS"]
+           "known_finite", "mark_finite", "TABLES", "TRACK", "EIG", "VEHICLES", "STATIC", "STEPS", "FIXED"]
 
 CACHE_MAX = 256
 TABLES: dict = {}
@@ -24,20 +24,22 @@ EIG: dict = {}
 VEHICLES: dict = {}
 STATIC: dict = {}
 STEPS: dict = {}  # stable steps by (omega, gamma, psi, phi): many per design, kept apart from EIG
+FIXED: dict = {}  # the design-independent part of a pack (pack._FixedPart), ~0.3 MB each: bounded at FIXED_MAX
+FIXED_MAX = 16
 #: arrays handed out by shared_array, found finite when built: id -> array (weakly held)
 _FINITE: "weakref.WeakValueDictionary[int, np.ndarray]" = weakref.WeakValueDictionary()
 
 
 def clear_caches() -> None:
     """Forget the cached contact tables, track factorisations, eigenvalues, vehicle matrices,
-    cars at rest and stable steps."""
-    for c in (TABLES, TRACK, EIG, VEHICLES, STATIC, STEPS):
+    cars at rest, stable steps and design-independent pack parts."""
+    for c in (TABLES, TRACK, EIG, VEHICLES, STATIC, STEPS, FIXED):
         c.clear()
 
 
-def cached(cache: dict, key: str, build):
+def cached(cache: dict, key, build):
     if key not in cache:
-        if len(cache) >= CACHE_MAX:
+        if len(cache) >= (FIXED_MAX if cache is FIXED else CACHE_MAX):
             cache.pop(next(iter(cache)))
         cache[key] = build()
     return cache[key]
@@ -54,6 +56,15 @@ def shared_array(cache: dict, key: str, build) -> np.ndarray:
     if np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)):
         _FINITE[id(arr)] = arr
     return cached(cache, key, lambda: arr)
+
+
+def mark_finite(*arrays) -> tuple:
+    """Check ``arrays`` once and remember the finite floating ones (as shared_array does), for a
+    stage whose output later designs share; returns ``arrays``."""
+    for arr in arrays:
+        if isinstance(arr, np.ndarray) and np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)):
+            _FINITE[id(arr)] = arr
+    return arrays
 
 
 def known_finite(arr) -> bool:

@@ -24,6 +24,7 @@ Device rest lengths and gaps are those of the t = 0 geometry, so every device st
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, replace
 from typing import NamedTuple
@@ -123,10 +124,12 @@ def _local_point_global(heading: float, cg_x: float, cg_h: float, r) -> np.ndarr
     return np.array([cg_x + heading * r[0], heading * r[1], cg_h + r[2]])
 
 
+_CB = tuple(dof_index("cb", m) for m in ("x", "y", "z", "roll", "pitch", "yaw"))
+
+
 def _point_disp(u: np.ndarray, r) -> np.ndarray:
     """Local displacement of point r of the carbody for vehicle DOFs u (small rotations)."""
-    x, y, z = u[dof_index("cb", "x")], u[dof_index("cb", "y")], u[dof_index("cb", "z")]
-    al, be, ga = u[dof_index("cb", "roll")], u[dof_index("cb", "pitch")], u[dof_index("cb", "yaw")]
+    x, y, z, al, be, ga = (u[i] for i in _CB)
     return np.array([x + be * r[2] - ga * r[1], y + ga * r[0] - al * r[2], z + al * r[1] - be * r[0]])
 
 
@@ -216,12 +219,34 @@ class _InterfacePart(NamedTuple):
     mid_cpl: np.ndarray
 
 
-def pack(config: Config) -> tuple[Packed, PackInfo]:
-    """Build the arrays and the static start of one design, stage by stage: the contact tables
-    (:func:`_pack_contact`), the track (:func:`_pack_track`), the vehicles and their static start
-    (:func:`_static_start`), the stops (:func:`_pack_stops`), the interfaces
-    (:func:`_pack_interfaces`) and the integration settings with the stable step
-    (:func:`_pack_settings`)."""
+class _FixedPart(NamedTuple):
+    """What a design search leaves unchanged: every pack stage that reads no device value but the
+    coupler lengths (which place the cars). Built once per distinct non-device config and shared,
+    read only, by the designs of a search (see :func:`_fixed_key`)."""
+
+    layout: TrainLayout
+    rigid: bool
+    nk: int
+    nsl: int
+    contact: _ContactPart
+    track: _TrackPart
+    st: _StaticStart
+    vehicle_keys: dict  #: car type -> _vehicle_key
+    veh_cols: tuple  #: nonzero_columns of the vehicles' K and C
+    flange: float  #: nominal flange height of the wheel profile [m]
+
+
+def _fixed_key(config: Config) -> tuple:
+    """The inputs of :class:`_FixedPart`: the whole config but its devices, the two coupler lengths
+    (train_layout places the cars with them) and the profile files' stamps (an edited file is
+    seen). The test that a warm pack equals a cold one for changed device values
+    (tests/model/test_pack_caches.py) checks that nothing else of the devices is read."""
+    dev, wr = config.devices, config.wheel_rail
+    return (config.model_dump_json(exclude={"devices"}), dev.heading_coupler.length, dev.intermediate_coupler.length,
+            json.dumps([_caches.profile_stamp(wr.wheel_profile), _caches.profile_stamp(wr.rail_profile)]))
+
+
+def _pack_fixed(config: Config) -> _FixedPart:
     layout = train_layout(config)
     tm = layout.track
     rigid = config.integration.fidelity == "fast"
@@ -232,9 +257,27 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
     contact = _pack_contact(config, cars)
     track = _pack_track(config, tm, rigid)
     st = _static_start(config, cars, tm, rigid, nk, nsl, contact, track)
-    stop_rows = _pack_stops(config, st.vms, st.du_all, st.u_ref)
-    itf = _pack_interfaces(config, layout, st.x0, st.u_ref)
-    return _pack_settings(config, layout, rigid, nk, nsl, contact, track, st, stop_rows, itf)
+    vehicle_keys = {car.car_type: _vehicle_key(config, car.car_type) for car in cars}
+    veh_cols = nonzero_columns((st.K != 0.0) | (st.C != 0.0))
+    flange = float(wheel_profile(config.wheel_rail.wheel_profile).flange_height)
+    _caches.mark_finite(*st[:11], *veh_cols)
+    return _FixedPart(layout, rigid, nk, nsl, contact, track, st, vehicle_keys, veh_cols, flange)
+
+
+def pack(config: Config) -> tuple[Packed, PackInfo]:
+    """Build the arrays and the static start of one design, stage by stage: the contact tables
+    (:func:`_pack_contact`), the track (:func:`_pack_track`), the vehicles and their static start
+    (:func:`_static_start`), those three shared by the designs that change device values only
+    (:func:`_pack_fixed`); the stops (:func:`_pack_stops`), the interfaces
+    (:func:`_pack_interfaces`) and the integration settings with the stable step
+    (:func:`_pack_settings`)."""
+    fkey = _fixed_key(config)
+    fx = _caches.cached(_caches.FIXED, fkey, lambda: _pack_fixed(config))
+    st = fx.st
+    stop_rows = _caches.cached(_caches.STATIC, ("stops", fkey, config.devices.stops.model_dump_json()),
+                               lambda: _caches.mark_finite(*_pack_stops(config, st.vms, st.du_all, st.u_ref)))
+    itf = _pack_interfaces(config, fx.layout, st.x0, st.u_ref)
+    return _pack_settings(config, fx, stop_rows, itf)
 
 
 def _pack_contact(config: Config, cars) -> _ContactPart:
@@ -439,7 +482,8 @@ def _static_start(config: Config, cars, tm, rigid: bool, nk: int, nsl: int, cont
 
 
 def _pack_stops(config: Config, vms, du_all: np.ndarray, u_ref: np.ndarray):
-    """Stop rows (paper Eq. 23): (G (nc, rows, 38), par (nc, rows, 4), elongation at u_ref)."""
+    """Stop rows (paper Eq. 23): (G (nc, rows, 38), par (nc, rows, 4), elongation at u_ref, and
+    G's nonzero columns and their counts, see nonzero_columns)."""
     stops = config.devices.stops
     # stops: secondary lateral (per bogie), secondary vertical (per spring), primary vertical (per
     # spring). Vertical rows carry a bump stop (compression), a lifting stop (extension) and the
@@ -467,7 +511,7 @@ def _pack_stops(config: Config, vms, du_all: np.ndarray, u_ref: np.ndarray):
     stop_G = np.ascontiguousarray(np.stack(stop_G))
     stop_par = np.ascontiguousarray(np.array(stop_par, dtype=float))
     stop_e0 = np.einsum("csd,cd->cs", stop_G, u_ref)
-    return stop_G, stop_par, stop_e0
+    return (stop_G, stop_par, stop_e0) + nonzero_columns(stop_G != 0.0)
 
 
 def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) -> _InterfacePart:
@@ -550,12 +594,12 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
                           cab_if, mid_if, heading_cpl, mid_cpl)
 
 
-def _pack_settings(config: Config, layout, rigid: bool, nk: int, nsl: int, contact: _ContactPart,
-                   track: _TrackPart, st: _StaticStart, stop_rows, itf: _InterfacePart) -> tuple[Packed, PackInfo]:
+def _pack_settings(config: Config, fx: _FixedPart, stop_rows, itf: _InterfacePart) -> tuple[Packed, PackInfo]:
     """Integration settings (Zhai's psi and phi, docs/model.md 9) with the stable step of the
     stiffest element present (fidelity "fast": its own step and the regularisation speeds it
     needs), the settings vector, and the Packed arrays with their PackInfo."""
     integ = config.integration
+    layout, rigid, nk, nsl, contact, track, st = fx.layout, fx.rigid, fx.nk, fx.nsl, fx.contact, fx.track, fx.st
     tm = layout.track
     cars = layout.cars
     ov, ol, ns = _offsets(nk, nsl)
@@ -564,11 +608,11 @@ def _pack_settings(config: Config, layout, rigid: bool, nk: int, nsl: int, conta
     wr_geometry, wr_grid, wr_params = contact.wr_geometry, contact.wr_grid, contact.wr_params
     tr_par, tr_Ys, tr_YsT, tr_omega2, omega_track = track.tr_par, track.tr_Ys, track.tr_YsT, track.tr_omega2, track.omega_track
     heading, mass, free, K, C, f_const, u_ref, x0, v0, ws_s, wheel_loads, vms, _ = st
-    stop_G, stop_par, stop_e0 = stop_rows
+    stop_G, stop_par, stop_e0, stop_cols, stop_count = stop_rows
     stops = config.devices.stops
     (if_cars, if_kind, if_r, if_p0, if_rest, cpl_par, ac_par, ce_par, ce_poly, ce_nv,
      cab_if, mid_if, heading_cpl, mid_cpl) = itf
-    elements = _step_elements(config, vms, omega_track, tables, table_keys, wheel_loads, heading_cpl, mid_cpl,
+    elements = _step_elements(config, fx.vehicle_keys, vms, omega_track, tables, table_keys, wheel_loads, heading_cpl, mid_cpl,
                               stop_G, (("cab", cab_if.params, cab_if.section),
                                        ("intermediate", mid_if.params, mid_if.section)))
     regularisation = {}
@@ -605,7 +649,7 @@ def _pack_settings(config: Config, layout, rigid: bool, nk: int, nsl: int, conta
     n_steps = int(math.ceil(config.scenario.end_time / dt - 1e-9))
     out_every = max(1, int(round(1.0 / (integ.output_rate * dt))))
     ke0 = 0.5 * float(np.sum(mass * v0 * v0))
-    flange = wheel_profile(config.wheel_rail.wheel_profile).flange_height
+    flange = fx.flange
     sim = np.zeros(_L.SIM_N)
     sim[_L.S_DT] = dt
     sim[_L.S_PSI] = integ.psi
@@ -624,10 +668,10 @@ def _pack_settings(config: Config, layout, rigid: bool, nk: int, nsl: int, conta
     sim[_L.S_KE_CAP] = (DIVERGED_ENERGY * ke0
                         + GRAVITY * RUNAWAY_DISPLACEMENT * float(np.sum(mass[:, _L.DOF_X:_L.DOF_Y])))
     packed = Packed(
-        heading, mass, free, K, C, *nonzero_columns((K != 0.0) | (C != 0.0)), f_const, u_ref, ws_s, ws_table,
+        heading, mass, free, K, C, *fx.veh_cols, f_const, u_ref, ws_s, ws_table,
         wr_geometry, wr_grid, wr_params,
         tr_Ys, tr_YsT, tr_omega2, tr_par, float(tm.length), float(math.sqrt(2.0 / (tm.rail_mass * tm.length))),
-        stop_G, *nonzero_columns(stop_G != 0.0), stop_e0, stop_par, float(stops.stiffness),
+        stop_G, stop_cols, stop_count, stop_e0, stop_par, float(stops.stiffness),
         if_cars, if_kind, if_r, if_p0, if_rest, cpl_par, ac_par, ce_par, ce_poly, ce_nv, sim,
     )
     info = PackInfo(
@@ -699,7 +743,7 @@ def _creep_damping(tables, load: float, masses: np.ndarray) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(G))))
 
 
-def _step_elements(config, vms, omega_track, tables, table_keys, wheel_loads, heading_cpl, mid_cpl, stop_G,
+def _step_elements(config, vehicle_keys, vms, omega_track, tables, table_keys, wheel_loads, heading_cpl, mid_cpl, stop_G,
                    ce_params) -> list[StepElement]:
     """Every element of the stable-step estimate, with its stable step.
 
@@ -719,7 +763,7 @@ def _step_elements(config, vms, omega_track, tables, table_keys, wheel_loads, he
 
     def add(name, omega, gamma=0.0, regularised=""):
         # the stable step is a function of these four numbers only (an eigenvalue bisection): cached
-        step = _caches.cached(_caches.STEPS, _caches.key("stable step", float(omega), float(gamma), psi, phi),
+        step = _caches.cached(_caches.STEPS, ("stable step", float(omega), float(gamma), psi, phi),
                               lambda: stable_step_damped(omega, gamma, psi, phi))
         out.append(StepElement(name, float(omega), float(gamma), step, regularised))
 
@@ -728,7 +772,7 @@ def _step_elements(config, vms, omega_track, tables, table_keys, wheel_loads, he
         if vm.car_type in seen:
             continue
         seen.add(vm.car_type)
-        key = _vehicle_key(config, vm.car_type)
+        key = vehicle_keys[vm.car_type]
         # the suspension with every stop engaged (K + k_stop G^T G) and its dampers: the largest
         # undamped frequency and the largest damping rate (eigenvalue of M^-1 C) taken together,
         # a bound for each mode (a mode has at most both)
@@ -737,14 +781,14 @@ def _step_elements(config, vms, omega_track, tables, table_keys, wheel_loads, he
             w = math.sqrt(max(eigh(Ks, vm.M, eigvals_only=True).max(), 0.0))
             g = float(np.max(np.abs(np.linalg.eigvals(vm.C / np.diag(vm.M)[:, None]))))
             return w, g
-        w, gv = _caches.cached(_caches.EIG, _caches.key(key, config.devices.stops.stiffness, "stops and dampers"), build)
+        w, gv = _caches.cached(_caches.EIG, (key, config.devices.stops.stiffness, "stops and dampers"), build)
         add(f"vehicle suspension, stops engaged, dampers ({vm.car_type})", w, gv)
     if omega_track > 0.0:
         add("track (rail modes and pads)", omega_track)
     load = float(np.max(wheel_loads)) * 3.0  # up to three times the static load during the crash
     m_w = min(vm.M[dof_index("w1", "z"), dof_index("w1", "z")] for vm in vms)
     # Hertz: dF/dz = 1.5 F^(1/3) / G per wheel, both wheels on the wheelset mass
-    g = max(min(_caches.cached(_caches.EIG, _caches.key("stiffest Hertz G", tk),
+    g = max(min(_caches.cached(_caches.EIG, ("stiffest Hertz G", tk),
                                lambda t=t: float(np.min(t.geometry[..., _wr.Q_HERTZ_G])))
                 for t, tk in zip(tables, table_keys)), 1e-12)  # the stiffest G
     k_h = 1.5 * (0.5 * load) ** (1.0 / 3.0) / g
@@ -760,7 +804,7 @@ def _step_elements(config, vms, omega_track, tables, table_keys, wheel_loads, he
     gam = 0.0
     for t, tk in zip(tables, table_keys):
         masses = np.array([min(vm.M[i, i] for vm in vms) for i in iw])
-        gam = max(gam, _caches.cached(_caches.EIG, _caches.key("creep", tk, load, masses.tolist()),
+        gam = max(gam, _caches.cached(_caches.EIG, ("creep", tk, load, tuple(masses.tolist())),
                                lambda: _creep_damping(t, load, masses)))
     add("wheel-rail creep damping (Polach slope / v_min)", 0.0, gam, "wheel_rail.creep_regularisation_speed")
     m_cb = min(vm.M[0, 0] for vm in vms)
