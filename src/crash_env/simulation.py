@@ -10,6 +10,7 @@ track section or derails has a failure ``status`` and no TCSS (``tcss is None``)
 from __future__ import annotations
 
 import json
+import functools
 import math
 import os
 import threading
@@ -93,7 +94,6 @@ class VehicleResult:
                 "index_acceleration": self.indices[2], "vss": self.vss, "in_tcss": self.in_tcss}
 
 
-@dataclass(frozen=True)
 class History:
     """Time series at the output rate: ``t`` [s] and ``series[name]`` with ``units[name]``.
 
@@ -106,11 +106,41 @@ class History:
     end_dz (vertical offset of end b relative to end a: at the heading interface, standing cab
     end minus moving cab end, global z), interlock_force), ``"energy/<term>"`` [J] and
     ``"momentum/x"`` (all bodies, global x) [kg m/s].
+
+    The series are rows of one contiguous copy of the run's output table, made on first access
+    (a design search that reads only the scores never pays for it).
     """
 
-    t: np.ndarray
-    series: dict[str, np.ndarray]
-    units: dict[str, str]
+    __slots__ = ("_table", "_columns", "_unit_of", "_t", "_series", "_units")
+
+    def __init__(self, table: np.ndarray, columns: dict[str, int], units: dict[str, str]):
+        """``table``: (rows, channels), time in column 0; ``columns``: series name -> column;
+        ``units``: series name -> unit (read, not kept: copied on access)."""
+        self._table, self._columns, self._unit_of = table, columns, units
+        self._t = self._series = self._units = None
+
+    def _materialise(self) -> None:
+        cols = np.ascontiguousarray(self._table.T)  # one copy, channel by channel: each series is a row of it
+        self._t = cols[0]
+        self._series = {name: cols[j] for name, j in self._columns.items()}
+
+    @property
+    def t(self) -> np.ndarray:
+        if self._t is None:
+            self._materialise()
+        return self._t
+
+    @property
+    def series(self) -> dict[str, np.ndarray]:
+        if self._series is None:
+            self._materialise()
+        return self._series
+
+    @property
+    def units(self) -> dict[str, str]:
+        if self._units is None:
+            self._units = dict(self._unit_of)
+        return self._units
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
@@ -123,7 +153,18 @@ class History:
             raise KeyError(f"no history series {name!r}{hint}") from None
 
     def names(self) -> list[str]:
-        return list(self.series)
+        return list(self._columns)
+
+    def __repr__(self) -> str:
+        rows = self._table.shape[0]
+        span = f", t = 0 to {self._table[-1, 0]:.4g} s" if rows else ""
+        return f"History({len(self._columns)} series, {rows} rows{span})"
+
+    def __getstate__(self):
+        return self._table, self._columns, self._unit_of
+
+    def __setstate__(self, state):
+        self.__init__(*state)
 
 
 @dataclass(frozen=True)
@@ -512,6 +553,30 @@ def _end_shares(config: Config, info: PackInfo) -> np.ndarray:
     return shares
 
 
+@functools.lru_cache(maxsize=64)
+def _history_columns(names: tuple, if_names: tuple) -> tuple[dict[str, int], dict[str, str]]:
+    """The output table's columns by series name, and their units (core.simulation's channel
+    layout): shared by the results of one train layout (read only)."""
+    columns: dict[str, int] = {}
+    units: dict[str, str] = {}
+    nc, ni = len(names), len(if_names)
+    for c in range(nc):
+        for j, (ch, unit) in enumerate(_CAR_CHANNELS):
+            columns[f"{names[c]}/{ch}"] = 1 + c * _sim.CH_CAR + j
+            units[f"{names[c]}/{ch}"] = unit
+    for k in range(ni):
+        for j, (ch, unit) in enumerate(_IF_CHANNELS):
+            columns[f"{if_names[k]}/{ch}"] = 1 + nc * _sim.CH_CAR + k * _sim.CH_IF + j
+            units[f"{if_names[k]}/{ch}"] = unit
+    e0 = 1 + nc * _sim.CH_CAR + ni * _sim.CH_IF
+    for j, ch in enumerate(_ENERGY_CHANNELS):
+        columns[f"energy/{ch}"] = e0 + j
+        units[f"energy/{ch}"] = "J"
+    columns["momentum/x"] = e0 + _sim.CH_E
+    units["momentum/x"] = "kg m/s"
+    return columns, units
+
+
 def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, wall) -> SimResult:
     status = _sim.STATUS_NAMES[int(inf[0])]
     steps = int(inf[1])
@@ -529,24 +594,9 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
             a, b = layout.cars[itf.car_a], layout.cars[itf.car_b]
             first, second = sorted((a, b), key=lambda c: c.index)
             if_names.append(f"{a.side} {first.name}-{second.name}")
-    series: dict[str, np.ndarray] = {}
-    units: dict[str, str] = {}
-    cols = np.ascontiguousarray(h.T)  # one copy, channel by channel: each series is a row of it
-    for c in range(nc):
-        for j, (ch, unit) in enumerate(_CAR_CHANNELS):
-            series[f"{names[c]}/{ch}"] = cols[1 + c * _sim.CH_CAR + j]
-            units[f"{names[c]}/{ch}"] = unit
-    for k in range(ni):
-        for j, (ch, unit) in enumerate(_IF_CHANNELS):
-            series[f"{if_names[k]}/{ch}"] = cols[1 + nc * _sim.CH_CAR + k * _sim.CH_IF + j]
-            units[f"{if_names[k]}/{ch}"] = unit
+    columns, units = _history_columns(names, tuple(if_names))
+    history = History(h, columns, units)
     e0 = 1 + nc * _sim.CH_CAR + ni * _sim.CH_IF
-    for j, ch in enumerate(_ENERGY_CHANNELS):
-        series[f"energy/{ch}"] = cols[e0 + j]
-        units[f"energy/{ch}"] = "J"
-    series["momentum/x"] = cols[e0 + _sim.CH_E]
-    units["momentum/x"] = "kg m/s"
-    history = History(cols[0], series, units)
 
     ke0 = info.initial_kinetic
     E = h[:, e0:e0 + _sim.CH_E]
