@@ -130,3 +130,14 @@ def test_cli_reports_config_errors_with_exit_code_2(paper_path):
     assert out.returncode == 2
     assert "did you mean 'scenario.end_time'?" in out.stderr
     assert out.stdout == ""
+
+
+def test_a_bare_name_loads_the_shipped_config_and_a_near_miss_is_named(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # from any directory
+    c = crash_env.load_config("paper", {"scenario.impact_speed": 10.0})
+    assert c.name == crash_env.resolve_config("paper").name and c.scenario.impact_speed == 10.0
+    (msg,) = _problems(None, "papr")
+    assert "nor is it a named config" in msg and "did you mean 'paper'?" in msg
+    (tmp_path / "paper").write_text("scenario: 1\n")  # a file of that name in the working directory wins
+    with pytest.raises(ConfigError, match="top level|scenario"):
+        crash_env.load_config("paper")

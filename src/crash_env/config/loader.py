@@ -262,6 +262,11 @@ def _read_yaml(path: Path, _seen: tuple = ()) -> dict:
         names = named_configs()
         hint = (f"; the named configs {names} work from any directory (e.g. config={names[0]!r})"
                 if names else "")
+        if names and _is_bare_name(str(path)):
+            from .base import closest
+
+            near = closest(str(path), names)
+            hint = f"; nor is it a named config ({names}{f'; did you mean {near!r}?' if near else ''})"
         raise ConfigError([f"config file {str(path)!r} does not exist{where}{hint}"])
     try:
         with open(path, encoding="utf-8") as fh:
@@ -293,6 +298,11 @@ def validate(raw: dict, source: str | None = None) -> Config:
         raise ConfigError([_format(e) for e in exc.errors(include_url=False)], source) from None
 
 
+def _is_bare_name(config) -> bool:
+    return (isinstance(config, str) and not config.endswith((".yaml", ".yml")) and os.sep not in config
+            and "/" not in config)
+
+
 def load_config(
     path_or_config: "str | os.PathLike | Mapping | Config",
     overrides: "Mapping[str, Any] | Iterable[str] | None" = None,
@@ -300,7 +310,8 @@ def load_config(
     """Load and validate a scenario configuration.
 
     ``path_or_config``: a YAML path, a raw mapping, or an existing :class:`Config` (then the
-    overrides are applied to a copy). ``overrides``: ``{"devices.heading_coupler.shear_force":
+    overrides are applied to a copy); a bare name (``"paper"``, ``"small"``) that is not a file
+    in the working directory is the shipped config of that name. ``overrides``: ``{"devices.heading_coupler.shear_force":
     1.6e6}`` or CLI-style ``["scenario.impact_speed=10"]``. Raises :class:`ConfigError`.
     """
     source = None
@@ -316,6 +327,8 @@ def load_config(
         source = "mapping"
     else:
         path = Path(path_or_config)
+        if not path.is_file() and _is_bare_name(path_or_config) and named_config_path(str(path_or_config)):
+            path = named_config_path(str(path_or_config))  # "paper": the shipped config of that name
         raw = _read_yaml(path)
         source = str(path)
     if overrides:
@@ -335,7 +348,7 @@ def resolve_config(config: "str | os.PathLike | Mapping | Config" = "paper",
     (``"paper"``, ``"small"``: shipped inside the package, found from any working directory and
     from any install), with optional dotted-key overrides. A relative path resolves against the
     working directory (the error says so)."""
-    if isinstance(config, str) and not config.endswith((".yaml", ".yml")) and os.sep not in config and "/" not in config:
+    if _is_bare_name(config):
         path = named_config_path(config)
         if path is not None:
             return load_config(path, overrides)
