@@ -48,6 +48,7 @@ Regenerating figures from a CSV needs no simulation: :func:`plot_study` (drawn b
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import io
 import json
@@ -174,6 +175,10 @@ SENSITIVITY: tuple[tuple[str, str, float, float, str], ...] = (
      "[assumption] 60 mm (docs/model.md 7: stops' clearances not given)"),
     ("primary vertical stop clearance", "devices.stops.primary_vertical_clearance", 0.02, 0.08,
      "[assumption] 40 mm"),
+    ("secondary vertical lifting-stop clearance", "devices.stops.secondary_vertical_extension_clearance", 0.03, 0.12,
+     "[assumption] 60 mm above the static height"),
+    ("primary vertical lifting-stop clearance", "devices.stops.primary_vertical_extension_clearance", 0.02, 0.05,
+     "[assumption] 30 mm (the coil spring goes slack at about 40 mm)"),
     ("secondary lateral stop clearance", "devices.stops.secondary_lateral_clearance", 0.02, 0.08,
      "[assumption] 40 mm"),
     ("cab crush-zone volume ratio", "car_ends.cab.volume_ratio", 0.05, 0.2, "open (docs/model.md 5): 0.1"),
@@ -195,6 +200,8 @@ SENSITIVITY: tuple[tuple[str, str, float, float, str], ...] = (
      "printed 5.7e6 N/m (Table A3); air springs usually ~2e5 N/m"),
 )
 
+SHEAR_KEY = "devices.intermediate_coupler.overload"
+
 #: Diagnostic cases (not ranked): what the wheel lift comes from.
 SENSITIVITY_DIAGNOSTICS: tuple[tuple[str, dict, str], ...] = (
     ("all stop clearances 1 m (stops out of play)",
@@ -203,6 +210,18 @@ SENSITIVITY_DIAGNOSTICS: tuple[tuple[str, dict, str], ...] = (
      "diagnostic: the carbody pitch no longer lifts the bogies through the stops"),
     ("secondary vertical stop clearance 1 m", {"devices.stops.secondary_vertical_clearance": 1.0},
      "diagnostic: only the carbody-bogie vertical stops out of play"),
+    # the sheared intermediate couplers lift the lead car's rear wheels (docs/VALIDATION.md 4.2):
+    # through which element, and how far the assumed lifting-stop clearances decide it
+    ("shear mode", {SHEAR_KEY: "shear"}, "diagnostic: the paper design with sheared intermediate couplers"),
+    ("shear, secondary lifting stop 80 mm", {SHEAR_KEY: "shear", "devices.stops.secondary_vertical_extension_clearance": 0.08},
+     "diagnostic: the carbody must rise further over its bogie before it lifts it"),
+    ("shear, secondary lifting stop 120 mm", {SHEAR_KEY: "shear", "devices.stops.secondary_vertical_extension_clearance": 0.12},
+     "diagnostic: as above"),
+    ("shear, primary lifting stop 50 mm", {SHEAR_KEY: "shear", "devices.stops.primary_vertical_extension_clearance": 0.05},
+     "diagnostic: the frame must rise further over its wheelset before it lifts it"),
+    ("shear, both lifting stops 1 m", {SHEAR_KEY: "shear", "devices.stops.secondary_vertical_extension_clearance": 1.0,
+                                       "devices.stops.primary_vertical_extension_clearance": 1.0},
+     "diagnostic: nothing pulls the bogies up; the carbody rises off its slack air springs"),
 )
 
 
@@ -376,7 +395,7 @@ CSV_COLUMNS = (
     "heading_max_end_offset_m", "heading_end_offset_change_m",
     "wheel_lift_limit_m", "crush_limit_m", "acceleration_limit_m_s2", "vehicles",
     *(f"energy_{k}_J" for k in _ENERGY), "energy_balance_error",
-    "end_time_s", "wall_s", "warnings", "config", "config_hash", "overrides", "note",
+    "end_time_s", "wall_s", "warnings", "config", "config_hash", "model_hash", "overrides", "note",
 )
 
 
@@ -394,7 +413,7 @@ def case_row(case: Case, result, config_name: str, config_hash: str, *,
     row: dict[str, Any] = {c: None for c in CSV_COLUMNS}
     row.update(study=case.study, case=case.key, mode=case.mode or "", parameter=case.parameter, value=case.value,
                label=case.label, x=case.x, scheme=case.scheme, side=case.side, paper_tcss=case.paper_tcss,
-               status=result.status, config=config_name, config_hash=config_hash,
+               status=result.status, config=config_name, config_hash=config_hash, model_hash=model_fingerprint(),
                overrides=json.dumps(case.overrides, sort_keys=True), note=case.note,
                end_time_s=_f(result.end_time), wall_s=round(float(result.wall_time), 3),
                warnings=" | ".join(result.warnings))
@@ -476,7 +495,7 @@ def write_csv(path: str | os.PathLike, rows: Iterable[Mapping]) -> Path:
 
 
 _TEXT = {"study", "case", "mode", "parameter", "label", "side", "status", "max_wheel_lift_car", "warnings", "config",
-         "config_hash", "overrides", "note", "vehicles"}
+         "config_hash", "model_hash", "overrides", "note", "vehicles"}
 _NUMERIC = set(CSV_COLUMNS) - _TEXT
 
 
@@ -509,8 +528,25 @@ def config_hash(config) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:12]
 
 
+@functools.lru_cache(maxsize=1)
+def model_fingerprint() -> str:
+    """Short hash of this package's code and of the NumPy and Numba versions: a study row (CSV or
+    storage) computed by other code is not reused, however equal its config (a model change
+    changes results without changing any config value)."""
+    import numba
+    import numpy
+
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha1(f"numpy {numpy.__version__} numba {numba.__version__}".encode())
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:12]
+
+
 def study_key(name: str, cfg_hash: str, cases: Sequence[Case]) -> str:
-    h = hashlib.sha1(json.dumps([(c.key, c.overrides) for c in cases], sort_keys=True).encode()).hexdigest()[:8]
+    h = hashlib.sha1(json.dumps([model_fingerprint(), [(c.key, c.overrides) for c in cases]],
+                                sort_keys=True).encode()).hexdigest()[:8]
     return f"crash-env-{name}-{cfg_hash}-{h}"
 
 
@@ -599,8 +635,10 @@ def _csv_rows_done(path: Path, cases: Sequence[Case], cfg_hash: str) -> dict[str
         rows = read_csv(path)
     except (OSError, csv.Error, KeyError):
         return {}
+    model = model_fingerprint()
     return {r["case"]: r for r in rows
-            if r.get("case") in keys and r.get("config_hash") == cfg_hash and r.get("status")}
+            if r.get("case") in keys and r.get("config_hash") == cfg_hash and r.get("model_hash") == model
+            and r.get("status")}
 
 
 def run_study(name: str, config="paper", *, out: str | os.PathLike = "runs/studies", workers: int = 1,

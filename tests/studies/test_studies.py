@@ -142,6 +142,22 @@ def test_parallel_workers_and_a_copied_csv(all_run, tmp_path):
     assert s["anticlimber"]["computed"] == 0 and s["anticlimber"]["reused"] == 10
 
 
+def test_rows_computed_by_other_code_are_not_reused(all_run, tmp_path, monkeypatch):
+    """A model change moves results without changing any config value: a CSV row (or storage
+    trial) whose model_hash is not this code's is recomputed, not reused."""
+    import crash_env.studies as studies
+
+    out, _ = all_run
+    new = tmp_path / "other-code"
+    new.mkdir()
+    (new / "anticlimber.csv").write_bytes((out / "anticlimber.csv").read_bytes())
+    assert {r["model_hash"] for r in read_csv(new / "anticlimber.csv")} == {studies.model_fingerprint()}
+    monkeypatch.setattr(studies, "model_fingerprint", lambda: "0123456789ab")  # as if the code had changed
+    s = run_study("anticlimber", REDUCED, out=new, progress=False, plots=False,
+                  storage=f"journal:{(out / 'studies.journal').as_posix()}")  # nor from the old storage
+    assert s["anticlimber"]["computed"] == 10 and s["anticlimber"]["reused"] == 0
+
+
 # ---- the committed report ------------------------------------------------------------------------
 def test_committed_validation_md_is_what_the_command_regenerates():
     committed = (ROOT / "docs" / "VALIDATION.md").read_text(encoding="utf-8")
