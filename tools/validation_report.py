@@ -740,7 +740,8 @@ def _explain(data) -> list[str]:
             "crush force below the lead carbody's centre of gravity, that pitches the lead car front-down "
             f"(largest pitch {_fmt((bs.get('lead_moving_max_pitch_rad') or 0.0) * 1e3, 1)} mrad against "
             f"{_fmt((b.get('lead_moving_max_pitch_rad') or 0.0) * 1e3, 1)} mrad with instability); its rear air springs "
-            "go slack (they push only), the 60 mm lifting stops haul the rear bogie up, and its wheels lift "
+            "go slack (they push only), the 60 mm lifting stops haul the rear bogie up (the assumed clearances "
+            "decide how far: section 5's shear diagnostics), and its wheels lift "
             f"{_fmt((bs.get('lead_moving_wheel_lift_m') or 0.0) * 1e3, 1)} mm"
             + (f" at t = {_fmt(bs['lead_moving_lift_time_s'])} s" if bs.get("lead_moving_lift_time_s") else "")
             + f" (flange height 28 mm; {_fmt((b.get('lead_moving_wheel_lift_m') or 0.0) * 1e3, 1)} mm with instability). "
@@ -850,12 +851,26 @@ def _sensitivity_section(rows) -> list[str]:
         out.append("")
     diag = [r for r in rows if r.get("side") == "diagnostic"]
     if diag:
-        out += ["Diagnostic cases (not ranked):", "", "| case | status | TCSS | wheel lift | crush | accel. |",
-                "|---|---|---|---|---|---|"]
+        out += ["Diagnostic cases (not ranked; the TCSS terms, then the largest wheel lift of any car):", "",
+                "| case | status | TCSS | wheel lift | crush | accel. | max lift mm (car) |",
+                "|---|---|---|---|---|---|---|"]
         for r in diag:
+            lift = r.get("max_wheel_lift_m")
+            where = f" ({r['max_wheel_lift_car']})" if r.get("max_wheel_lift_car") and lift else ""
             out.append(f"| {r['label']} | {r['status']} | {_fmt(r['tcss'])} | {_fmt(r['tcss_wheel_lift'])} "
-                       f"| {_fmt(r['tcss_crush'])} | {_fmt(r['tcss_acceleration'])} |")
+                       f"| {_fmt(r['tcss_crush'])} | {_fmt(r['tcss_acceleration'])} "
+                       f"| {'-' if lift is None else _fmt(lift * 1e3, 1)}{where} |")
         out.append("")
+        shear = {r["label"]: r.get("max_wheel_lift_m") for r in diag if r["label"].startswith("shear")}
+        if shear.get("shear mode") is not None:
+            out.append(
+                "The shear rows take the paper design's sheared intermediate couplers (section 4.2) and move only "
+                "the lifting stops. The wheels are lifted through them: the carbody rises over its rear bogie by "
+                "the secondary stop's clearance before it pulls the frame up, and the frame over its wheelsets by "
+                "the primary stop's before it pulls them up; with both out of play the carbody rises off its "
+                "slack air springs and no wheel lifts. Whether the wheels pass the 28 mm flange is therefore set "
+                "by the two clearances, both [assumption] values for want of a vendor figure.")
+            out.append("")
     out += ["![sensitivity](validation/sensitivity.png)", ""]
     return out
 
