@@ -1,6 +1,6 @@
 """crash_env benchmark suite: one run, one table, one JSON (issue 8).
 
-    .venv/bin/python benchmarks/run.py [--quick] [--json benchmarks/results.json] [--reps 3]
+    .venv/bin/python benchmarks/run.py [--quick] [--skip-baselines] [--json benchmarks/results.json] [--reps 3]
 
 Figures (median and spread over repetitions; ratios where they compare):
 - paper scenario (2 x 4 cars, fidelity "paper" and "fast"): wall time per collision, integration
@@ -22,7 +22,10 @@ Figures (median and spread over repetitions; ratios where they compare):
 - profile: the share of the force evaluation taken by its parts (vehicle, track, contact,
   interfaces), from the core's profiling switches, and a roofline line per part: floating-point
   operations per evaluation counted from the shapes, achieved GFLOP/s against the core's peak
-  (nominal from /proc/cpuinfo, and a measured one-thread dgemm).
+  (nominal from /proc/cpuinfo, and a measured one-thread dgemm);
+- baselines (benchmarks/baselines.py; off with --skip-baselines): the baseline commands of
+  docs/design-search.md run as subprocesses at two small budgets each, start-up and cost per
+  simulation fitted, and the time at each command's default budget EXTRAPOLATED from them.
 Never used as a test: tests assert correctness, this file measures.
 """
 
@@ -290,6 +293,12 @@ def bench_fidelity(per_space: int = 22) -> dict:
     return fidelity.bench_agreement(per_space=per_space, seed=17, threads=2)
 
 
+def bench_baselines() -> dict:
+    from benchmarks import baselines
+
+    return baselines.run_all()
+
+
 def _flops(p, info) -> dict:
     """Floating-point operations of one force evaluation per part, counted from the shapes
     (multiply and add each one; a transcendental call counted as one)."""
@@ -496,6 +505,10 @@ def report(r: dict) -> str:
                 L.append(f"{'  roofline ' + k:<52}{ro['flops']:>10} flop  {_fmt(ro['us'])} us  "
                          f"{_fmt(ro['gflops'])} GFLOP/s = {_fmt(ro['of_scalar_peak'] and 100 * ro['of_scalar_peak'])} % "
                          f"of scalar, {_fmt(ro['of_vector_peak'] and 100 * ro['of_vector_peak'])} % of vector peak")
+    if r.get("baselines"):
+        from benchmarks import baselines
+
+        L.extend(baselines.report(r["baselines"]))
     return "\n".join(L)
 
 
@@ -504,6 +517,8 @@ def main(argv=None) -> int:
     ap.add_argument("--reps", type=int, default=3, help="repetitions per timing (median and spread)")
     ap.add_argument("--quick", action="store_true", help="fewer cases: fidelity sample of 4 per space, scaling 2-8")
     ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results.json"), help="where to write the JSON")
+    ap.add_argument("--skip-baselines", action="store_true",
+                    help="do not time the baseline commands (benchmarks/baselines.py, ~4 min on 2 cores)")
     args = ap.parse_args(argv)
     if args.reps < 1:
         ap.error(f"--reps {args.reps}: must be >= 1")
@@ -522,6 +537,8 @@ def main(argv=None) -> int:
     r["fidelity"] = bench_fidelity(4 if args.quick else 22)
     r["rail_modes"] = bench_rail_modes(args.reps)
     r["profile"] = bench_profile(reps=args.reps)
+    if not args.skip_baselines:
+        r["baselines"] = bench_baselines()
     text = report(r)
     print(text)
     path = Path(args.json)
