@@ -106,12 +106,10 @@ def fit_line(points) -> tuple[float, float]:
     pts = [(float(n), float(t)) for n, t in points]
     if len({n for n, _ in pts}) < 2:
         raise ValueError(f"fit_line: need at least two distinct simulation counts, got {pts}")
-    mx = sum(n for n, _ in pts) / len(pts)
-    my = sum(t for _, t in pts) / len(pts)
-    sxx = sum((n - mx) ** 2 for n, _ in pts)
-    sxy = sum((n - mx) * (t - my) for n, t in pts)
-    slope = sxy / sxx
-    return my - slope * mx, slope
+    import numpy as np
+
+    slope, startup = np.polyfit([n for n, _ in pts], [t for _, t in pts], 1)
+    return float(startup), float(slope)
 
 
 def extrapolate(startup_s: float, per_sim_s: float, sims: float) -> float:
