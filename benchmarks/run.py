@@ -515,7 +515,8 @@ def report(r: dict) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--reps", type=int, default=3, help="repetitions per timing (median and spread)")
-    ap.add_argument("--quick", action="store_true", help="fewer cases: fidelity sample of 4 per space, scaling 2-8")
+    ap.add_argument("--quick", action="store_true",
+                    help="fewer cases: fidelity sample of 4 per space, scaling 2-8, no baseline commands")
     ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results.json"), help="where to write the JSON")
     ap.add_argument("--skip-baselines", action="store_true",
                     help="do not time the baseline commands (benchmarks/baselines.py, ~4 min on 2 cores)")
@@ -537,7 +538,7 @@ def main(argv=None) -> int:
     r["fidelity"] = bench_fidelity(4 if args.quick else 22)
     r["rail_modes"] = bench_rail_modes(args.reps)
     r["profile"] = bench_profile(reps=args.reps)
-    if not args.skip_baselines:
+    if not (args.skip_baselines or args.quick):
         r["baselines"] = bench_baselines()
     text = report(r)
     print(text)
