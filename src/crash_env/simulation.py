@@ -108,7 +108,9 @@ class History:
     ``"momentum/x"`` (all bodies, global x) [kg m/s].
 
     The series are rows of one contiguous copy of the run's output table, made on first access
-    (a design search that reads only the scores never pays for it).
+    (a design search that reads only the scores never pays for it). Until then a result of
+    :func:`simulate_batch` holds a view of the batch's output buffer, which stays allocated while
+    any of the batch's results is kept (``copy.deepcopy(result)`` keeps only its own rows).
     """
 
     __slots__ = ("_table", "_columns", "_unit_of", "_t", "_series", "_units")
