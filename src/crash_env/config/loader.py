@@ -327,8 +327,8 @@ def load_config(
         source = "mapping"
     else:
         path = Path(path_or_config)
-        if not path.is_file() and _is_bare_name(path_or_config) and named_config_path(str(path_or_config)):
-            path = named_config_path(str(path_or_config))  # "paper": the shipped config of that name
+        if not path.is_file() and _is_bare_name(path_or_config):
+            path = named_config_path(path_or_config) or path  # "paper": the shipped config of that name
         raw = _read_yaml(path)
         source = str(path)
     if overrides:

@@ -24,7 +24,7 @@ EIG: dict = {}
 VEHICLES: dict = {}
 STATIC: dict = {}
 STEPS: dict = {}  # stable steps by (omega, gamma, psi, phi): many per design, kept apart from EIG
-FIXED: dict = {}  # the design-independent part of a pack (pack._FixedPart), ~0.3 MB each: bounded at FIXED_MAX
+FIXED: dict = {}  # the design-independent part of a pack (pack._FixedPart), ~0.3 MB each: limit FIXED_MAX
 FIXED_MAX = 16
 #: arrays handed out by shared_array, found finite when built: id -> array (weakly held)
 _FINITE: "weakref.WeakValueDictionary[int, np.ndarray]" = weakref.WeakValueDictionary()
@@ -37,9 +37,10 @@ def clear_caches() -> None:
         c.clear()
 
 
-def cached(cache: dict, key, build):
+def cached(cache: dict, key, build, limit: int = CACHE_MAX):
+    """``cache[key]``, built by ``build()`` on a miss; the oldest entry goes beyond ``limit``."""
     if key not in cache:
-        if len(cache) >= (FIXED_MAX if cache is FIXED else CACHE_MAX):
+        if len(cache) >= limit:
             cache.pop(next(iter(cache)))
         cache[key] = build()
     return cache[key]

@@ -272,7 +272,7 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
     (:func:`_pack_interfaces`) and the integration settings with the stable step
     (:func:`_pack_settings`)."""
     fkey = _fixed_key(config)
-    fx = _caches.cached(_caches.FIXED, fkey, lambda: _pack_fixed(config))
+    fx = _caches.cached(_caches.FIXED, fkey, lambda: _pack_fixed(config), limit=_caches.FIXED_MAX)
     st = fx.st
     stop_rows = _caches.cached(_caches.STATIC, ("stops", fkey, config.devices.stops.model_dump_json()),
                                lambda: _caches.mark_finite(*_pack_stops(config, st.vms, st.du_all, st.u_ref)))
