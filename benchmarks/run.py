@@ -67,16 +67,6 @@ def _median_spread(xs):
     return med, (max(xs) - min(xs)) / 2.0
 
 
-def _timed(fn, reps):
-    out = []
-    res = None
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        res = fn()
-        out.append(time.perf_counter() - t0)
-    return out, res
-
-
 def bench_paper(reps: int) -> dict:
     import crash_env
     from crash_env.model.pack import pack
