@@ -408,9 +408,12 @@ def _interfaces(p, x, v, ist, f):
             if was > 0.5 and sac[dv.AS_ENGAGED] < 0.5:
                 st[L.I_ILABS] += st[L.I_ILE]
             st[L.I_ILE] = dv.anti_climber_interlock_energy(acp, sac, dz)
+            if appr >= acp[dv.AP_DG]:  # faces at contact distance: their largest vertical offset
+                st[L.I_ACDZ] = max(st[L.I_ACDZ], abs(dz))
         # the crush zone is pushed by the end planes or through the solid anti-climbers
         crush = max(approach, stack)
         st[L.I_EX] = crush
+        pn = 0.0
         if crush > -0.01 or sce[dv.ES_STARTED] > 0.5:
             dv.car_end_contact(p.ce_par[k].tolist(), p.ce_poly[k, 0], p.ce_nv[k, 0], p.ce_poly[k, 1], p.ce_nv[k, 1],
                                dyo, dzo, crush, evx, vy, vz, sce, scratch, ceo)
@@ -428,6 +431,11 @@ def _interfaces(p, x, v, ist, f):
                 rb, ra = r[2][1], r[2][0]
                 _apply(f, b, hb, rb[0], rb[1] + hb * (cy - dyo), rb[2] + (cz - dzo - zc), pd, fy, fz)
                 _apply(f, a, ha, ra[0], ra[1] + ha * cy, ra[2] + (cz - zc), -pd, -fy, -fz)
+        # override indicators: the ends' vertical offset change while they press on each other
+        if (fc > 0.0 or fa > 0.0 or pn > 0.0) if heading_if else pn > 0.0:
+            if st[L.I_LOADED] < 0.5:
+                st[L.I_LOADED], st[L.I_DZ0] = 1.0, dzo
+            st[L.I_OVM] = max(st[L.I_OVM], abs(dzo - st[L.I_DZ0]))
         if heading_if and (fa != 0.0 or fi != 0.0):
             _apply(f, b, hb, *r[1][1], fa, 0.0, fi)
             _apply(f, a, ha, *r[1][0], -fa, 0.0, -fi)

@@ -179,6 +179,15 @@ devices:
     shear_force: 1.55e6         # [paper T.2]
     overload: shear             # heading couplers shear off [paper 3.3]
     instability: {residual_ratio: 0.3, drop_stroke: 0.2, deflection_angle: 0.05}   # unused (shear) [assumption]
+    carrier:                    # support under the shank: it holds a locked pair's kink (docs/model.md 6)
+      distance: 1.0             # [assumption] carrier at the end plane, the pivot setback ahead of the pivot
+                                #   (range 0.5-1.0 m: between the pivot and the headstock)
+      clearance: 0.005          # [assumption] play between shank and carrier wear plate (range 0-0.015 m)
+      stiffness: 1.0e8          # [assumption] order of magnitude only: a steel bracket taking its 445 kN over
+                                #   ~4.5 mm (range 3e7-1e9 N/m)
+      strength: 4.45e5          # [ref docs/references.md 5.5] 49 CFR 238.207: 100,000 lbf downward thrust
+                                #   (range 2e5-1e6 N: a US minimum, no EMU figure)
+      friction: 0.2             # [assumption] shank on a steel wear plate (range 0.1-0.3)
   intermediate_coupler:
     height: 1.0                 # [assumption]
     length: 0.25                # [assumption] car ends 0.5 m apart
@@ -225,8 +234,16 @@ car_ends:
   transition_crush: 0.05        # [assumption] x_t2 - x_t1
   friction: 0.3                 # [assumption] aluminium on aluminium, sliding car ends
   friction_regularisation_speed: 0.01   # [assumption] smooth stick-slip below 1 cm/s (no chatter)
+  steady_ratio_max: 1.0         # [assumption] eta at most 1: the fits of Eq. 16-20 give eta = 1.30 for the
+                                #   prismatic intermediate end at the 2-3 m/s it meets at (below their 10-40 m/s),
+                                #   a plateau above P_max that thin-walled crush zones do not show (range 0.6-1.0)
+  contact_damping_ratio: 0.2    # [assumption] damping of the contact's elastic branch (unloading, reloading):
+                                #   the crushed structure rings down instead of chattering at ~65 Hz (range 0.05-0.5)
   cab:
-    length: 1.0                 # [assumption] cab crush-zone length
+    length: 1.0                 # [assumption] cab crush-zone length (range 0.6-1.5 m: the FRA CEM train-to-train
+                                #   test crushed the front 0.9 m)
+    survival_stiffness: 1.0e8   # [assumption] order of magnitude only: the survival structure takes another
+                                #   P_max over 30 mm past the zone (range 3e7-1e9 N/m)
                                 #   SV/SV_ref = (7.239 - 1.392) / 1.0 / 0.15 = 39 lies far beyond the
                                 #   Eq. 19 fit; model.car_ends clamps it to SECTION_RATIO_MAX = 2 [assumption]
     volume_ratio: 0.1           # [assumption] thin-walled extrusions
@@ -234,7 +251,8 @@ car_ends:
     front_section: {a: 0.57, b: 0.96, h: 0.91}   # [paper T.3]
     rear_section: {a: 1.23, b: 1.62, h: 2.54}    # [paper T.3]
   intermediate:
-    length: 0.5                 # [assumption]
+    length: 0.5                 # [assumption] (range 0.2-0.8 m)
+    survival_stiffness: 1.0e8   # [assumption] as the cab end
     volume_ratio: 0.1           # [assumption]
     section_bottom_height: 0.6  # [assumption]
     section: {a: 1.08, b: 1.58, e: 1.15, h1: 0.81, h2: 1.15, h3: 0.91}   # [paper T.3]
@@ -278,3 +296,12 @@ tcss:                           # paper Eq. 24-25; limits from EN 15227 [ref doc
   crush_reading: per_vehicle    # [docs/model.md 7] each vehicle's own end: ends in series at one force, same type
                                 # and law, so half the pair's approach each; approach: the whole approach for
                                 # both vehicles (reading before issue 13: one crush counted twice)
+
+verdicts:                       # pass / fail besides the TCSS; a failed one is the run's failure status
+  derailment_lift_fraction: 1.0 # [ref docs/references.md 5.3] the flange height itself: a wheel above it has
+                                #   left the rail (EN 15227: each bogie keeps a wheelset on the track); 75 % is
+                                #   the TCSS's own limit
+  override_motion_limit: 0.1016 # [ref docs/references.md 5.5] 49 CFR 238.707(a): 4 in change of the ends'
+                                #   vertical offset while they press on each other
+  survival_space_limit: 0.05    # [ref docs/references.md 5.3] EN 15227: 50 mm length reduction
+  deceleration_limit: 49.03325  # [ref docs/references.md 5.3] EN 15227: 5 g mean over the pulse (reported)

@@ -39,7 +39,7 @@ from typing import Sequence
 from crash_env.files import atomic_write_bytes
 from crash_env.plots import require_matplotlib
 from crash_env.core.constants import GRAVITY as _G
-from crash_env.studies import (FAILURE_TCSS, MODES, OVERRIDE_LIMIT, PAPER_STUDIES, PAPER_TABLE4, STUDIES, TCSS_TERMS,
+from crash_env.studies import (FAILURE_TCSS, MODES, PAPER_STUDIES, PAPER_TABLE4, STUDIES, TCSS_TERMS,
                                en15227_assessment, plot_study, read_csv, sensitivity_ranking)
 
 __all__ = ["render", "collect_checks", "write_report", "main", "REFERENCE_CHECKS"]
@@ -893,10 +893,11 @@ def _en15227_section(rows) -> list[str]:
         f"{_fmt(r0['crush_limit_m'] * 1e3, 0)} mm, 30 ms acceleration at most "
         f"{_fmt(r0['acceleration_limit_m_s2'] / _G, 1)} g. EN 15227 itself bounds the survival space's length "
         "reduction (50 mm over any 5 m) and the mean deceleration (5 g); the crush zone is meant to crush, so "
-        "the crush column is the TCSS reading of that limit, not the standard's. Override: the two cab ends at "
-        "the heading interface move vertically relative to each other (from the `heading/end_dz` history, "
-        f"beyond their initial offset) by more than {OVERRIDE_LIMIT * 1e3:.0f} mm, half of a typical 200 mm "
-        "toothed anti-climber plate (an assumption until the plates' heights are modelled).")
+        "the crush column is the TCSS reading of that limit, not the standard's. The verdicts are the result's "
+        "own (`SimResult.verdicts`, docs/model-notes.md \"Verdicts\"): derailment (a wheel above its flange), "
+        "override (two ends pressing on each other move vertically against each other by more than the 4 in of "
+        "49 CFR 238.707, or the anti-climber plates lose their overlap), survival space (an end crushed more "
+        "than 50 mm past its crush zone) and the mean deceleration over the pulse (5 g).")
     out.append("")
     out += ["| case | status | TCSS (both / moving) | ends' relative vertical motion mm | largest offset mm "
             "| override | verdict |", "|---|---|---|---|---|---|---|"]

@@ -97,19 +97,37 @@ def failure_penalty(kind: str, failure_tcss: float, worst_tcss: float | None) ->
 def constraint_values(result) -> dict[str, float]:
     """How far a run came to its failure limits, each as a ratio (1 = at the limit):
 
-    - ``wheel_lift``: the largest wheel lift over the flange height (a wheel above its flange,
-      ratio > 1, derails once it also moves laterally off the contact table);
+    - ``wheel_lift``: the largest wheel lift over the derailment limit (``verdicts.
+      derailment_lift_fraction`` of the flange height; above 1 the run fails, status ``derailed``);
+    - ``override``: the largest relative vertical motion of two ends pressing on each other over
+      ``verdicts.override_motion_limit`` (status ``override`` above 1);
+    - ``anti_climber_overlap``: the share of the anti-climber plates' height lost to their vertical
+      offset at contact distance (1: no overlap left, status ``override``);
+    - ``survival_space``: the largest crush past a crush zone over ``verdicts.survival_space_limit``
+      (status ``survival_space`` above 1);
     - ``offset``: the largest lateral or vertical carbody offset from its static state over the
       runaway limit (1 m), from the stored histories (carbodies, output rate);
     - ``rotation``: the largest carbody roll-free rotation (pitch, yaw) over the runaway limit
       (0.3 rad), likewise;
-    - ``max``: the largest of the three. Non-finite values (a diverged run) are reported as inf.
+    - ``max``: the largest of them. Non-finite values (a diverged run) are reported as inf.
     """
     from .core.simulation import RUNAWAY_DISPLACEMENT, RUNAWAY_ROTATION
 
-    flange = float((result.settings or {}).get("flange_height_m") or math.nan)
+    st = result.settings or {}
+    limit = float(st.get("derailment_lift_m") or st.get("flange_height_m") or math.nan)
     lifts = [float(v.indicators.wheel_lift) for v in result.vehicles or ()]
-    out = {"wheel_lift": max(lifts) / flange if lifts and flange > 0 else 0.0, "offset": 0.0, "rotation": 0.0}
+    out = {"wheel_lift": max(lifts) / limit if lifts and limit > 0 else 0.0, "override": 0.0,
+           "anti_climber_overlap": 0.0, "survival_space": 0.0, "offset": 0.0, "rotation": 0.0}
+    verdicts = getattr(result, "verdicts", None) or {}
+    if "override" in verdicts and verdicts["override"].limit > 0:
+        out["override"] = float(verdicts["override"].value) / float(verdicts["override"].limit)
+    if "survival_space" in verdicts and verdicts["survival_space"].limit > 0:
+        out["survival_space"] = float(verdicts["survival_space"].value) / float(verdicts["survival_space"].limit)
+    for it in getattr(result, "interface_results", None) or ():
+        if it.anti_climber_overlap is not None:
+            plate = float(st.get("anti_climber_plate_height_m") or math.nan)
+            if plate > 0:
+                out["anti_climber_overlap"] = max(out["anti_climber_overlap"], 1.0 - it.anti_climber_overlap / plate)
     series = getattr(result.history, "series", {}) or {}
     for name, arr in series.items():
         car, _, ch = name.rpartition("/")

@@ -1,9 +1,9 @@
 """Command line: ``crash-env modes | plot | simulate | study | validate``.
 
 Exit codes: 0 done; 1 a simulation that did not end normally (diverged, ran away, left its
-track, derailed: no TCSS); 2 bad input (flag, config key or value) or a missing optional
-dependency (the message names the extra: figures need ``[plots]``), reported before anything
-runs; 130 interrupted.
+track, or failed an EN 15227 verdict: derailed, override, survival_space: no TCSS); 2 bad input
+(flag, config key or value) or a missing optional dependency (the message names the extra:
+figures need ``[plots]``), reported before anything runs; 130 interrupted.
 """
 
 from __future__ import annotations

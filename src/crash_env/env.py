@@ -63,6 +63,8 @@ def outcome(result, design: Mapping[str, Any], scenario: Mapping[str, float], *,
         # crash_env.benchmark.constraint_values); "constraint" = max - 1, <= 0 inside every limit
         "constraints": {},
         "constraint": None,
+        "interfaces": {},
+        "verdicts": {},
     }
     try:
         cv = constraint_values(result)
@@ -75,7 +77,15 @@ def outcome(result, design: Mapping[str, Any], scenario: Mapping[str, float], *,
         info["vss"][v.name] = _clean(v.vss)
         info["indices"][v.name] = _clean(dict(zip(("wheel_lift", "car_end_crush", "acceleration"), v.indices)))
         info["indicators"][v.name] = _clean({"wheel_lift": ind.wheel_lift, "car_end_crush": ind.car_end_crush,
-                                             "acceleration": ind.acceleration})
+                                             "acceleration": ind.acceleration,
+                                             "acceleration_signed": ind.acceleration_signed,
+                                             "mean_deceleration": ind.mean_deceleration,
+                                             "survival_space": ind.survival_space})
+    info["interfaces"] = {i.name: _clean({"override_motion": i.override_motion, "loaded": i.loaded,
+                                          "anti_climber_overlap": i.anti_climber_overlap,
+                                          "coupler_overload": i.coupler_overload})
+                          for i in getattr(result, "interface_results", None) or ()}
+    info["verdicts"] = {k: bool(v.passed) for k, v in (getattr(result, "verdicts", None) or {}).items()}
     reward = -tcss if ok else -float(failure_tcss)
     if not math.isfinite(reward):  # a normal run must have a finite TCSS; never pass a NaN on
         info["status"], info["penalised"], info["tcss"] = "nonfinite_tcss", True, None
@@ -278,14 +288,18 @@ class TrainCrashEnv(gym.Env):
 
     ``-TCSS`` as a Python float (lower TCSS is safer). A run that does not end normally
     (``SimResult.ok`` false: status ``"diverged"``, ``"runaway"``, ...; normal ends are
-    ``"end_time"`` and ``"collision_over"``) gets a finite penalty, with ``info["status"]`` and
+    ``"end_time"`` and ``"collision_over"``), and a run that fails an EN 15227 verdict (status
+    ``"derailed"``: a wheel above the derailment limit; ``"override"``; ``"survival_space"``), gets a
+    finite penalty, with ``info["status"]`` and
     ``info["penalised"] = True``; training never sees a NaN. ``penalty="fixed"`` (default):
     ``-failure_tcss`` (default ``-1000``, against about -37 to -51 for scored paper runs: normalise
     rewards when learning, as ``agents/train_sb3.py`` does). ``penalty="worst"``: ``-1.5 x`` the
     worst TCSS this env has scored so far (``-failure_tcss`` before the first scored run): always
     below every scored run, on the same scale, but non-stationary. ``info["constraints"]`` says how
-    far each run came to its failure limits (wheel lift over flange height, carbody offset and
-    rotation over the runaway limits; ratios, 1 = at the limit) and ``info["constraint"]`` is
+    far each run came to its failure limits (wheel lift over the derailment limit, override motion,
+    anti-climber overlap lost, survival-space crush, carbody offset and rotation over the runaway
+    limits; ratios, 1 = at the limit: :func:`crash_env.benchmark.constraint_values`), ``info["verdicts"]``
+    gives each criterion's pass / fail, ``info["interfaces"]`` the override indicators, and ``info["constraint"]`` is
     their largest minus 1 (<= 0 inside every limit: a constraint value for constrained search).
 
     ## Starting State

@@ -22,6 +22,9 @@ __all__ = [
     "max_average_acceleration",
     "window_means",
     "VehicleIndicators",
+    "signed_window_extreme",
+    "pulse_mean_deceleration",
+    "survival_space",
     "indicator_indices",
     "vehicle_safety_score",
     "train_collision_state_score",
@@ -69,11 +72,61 @@ def window_means(t: np.ndarray, v: np.ndarray, window: float) -> tuple[np.ndarra
 
 @dataclass(frozen=True)
 class VehicleIndicators:
-    """Simulated EN 15227 indicators of one vehicle (val_c of Eq. 24)."""
+    """Simulated EN 15227 indicators of one vehicle (val_c of Eq. 24: the first three), and what
+    the verdicts read besides them."""
 
     wheel_lift: float  #: largest wheel-rail separation [m]
     car_end_crush: float  #: largest crush of the vehicle's two ends [m] (``tcss.crush_reading``)
-    acceleration: float  #: 30 ms maximum average longitudinal acceleration [m/s^2]
+    acceleration: float  #: 30 ms maximum average longitudinal acceleration [m/s^2] (magnitude: what the TCSS reads)
+    #: the same 30 ms mean with its sign, deceleration positive (speed lost in its trainset's sense
+    #: towards the collision: +x for the moving one, -x for the standing one); negative where the
+    #: largest mean is a push forward [m/s^2]
+    acceleration_signed: float = 0.0
+    #: mean deceleration over the collision pulse [m/s^2] (:func:`pulse_mean_deceleration`)
+    mean_deceleration: float = 0.0
+    #: crush of the vehicle's ends past their crush zones, into the survival space [m]
+    survival_space: float = 0.0
+
+
+def signed_window_extreme(t: np.ndarray, v: np.ndarray, window: float) -> float:
+    """The 30 ms mean acceleration of largest magnitude with its sign, deceleration positive:
+    -(v(s + window) - v(s)) / window at the window start s where it is largest in magnitude.
+    ``v`` the velocity in the car's own heading direction [m/s]; a history no longer than the
+    window gives its whole-span mean."""
+    t = np.asarray(t, dtype=float)
+    v = np.asarray(v, dtype=float)
+    if t.size < 2:
+        return 0.0
+    if t[-1] - t[0] <= window:
+        return float(-(v[-1] - v[0]) / (t[-1] - t[0]))
+    _, means = window_means(t, v, window)
+    return float(-means[int(np.argmax(np.abs(means)))])
+
+
+def pulse_mean_deceleration(t: np.ndarray, v: np.ndarray, onset: float = 0.01) -> float:
+    """Mean deceleration over the collision pulse [m/s^2] (EN 15227's mean deceleration):
+    -(v(t_e) - v(t_s)) / (t_e - t_s), the pulse running from the first sample where the velocity
+    change v - v(0) reaches ``onset`` of its largest magnitude (t_s) to the first where it reaches
+    that largest magnitude (t_e). ``v`` in the car's own heading direction [m/s]; 0 for a car whose
+    velocity does not change."""
+    t = np.asarray(t, dtype=float)
+    v = np.asarray(v, dtype=float)
+    if t.size < 2:
+        return 0.0
+    dv = v - v[0]
+    e = int(np.argmax(np.abs(dv)))
+    peak = abs(dv[e])
+    if peak <= 0.0:
+        return 0.0
+    s = int(np.argmax(np.abs(dv) >= onset * peak))
+    if t[e] <= t[s]:
+        return 0.0
+    return float(-(v[e] - v[s]) / (t[e] - t[s]))
+
+
+def survival_space(own_crush: float, zone_length: float) -> float:
+    """Crush of one end past its crush zone [m]: max(own crush - zone length, 0)."""
+    return max(float(own_crush) - float(zone_length), 0.0)
 
 
 def indicator_indices(ind: VehicleIndicators, wheel_lift_limit: float, crush_limit: float,

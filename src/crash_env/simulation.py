@@ -31,14 +31,17 @@ from .metrics import (
     VehicleIndicators,
     car_end_crush,
     indicator_indices,
+    pulse_mean_deceleration,
+    signed_window_extreme,
+    survival_space,
     train_collision_state_score,
     vehicle_safety_score,
 )
 from .model.caches import known_finite
 from .model.pack import PackInfo, pack
 
-__all__ = ["simulate", "simulate_batch", "SimResult", "VehicleResult", "History", "SimulationError",
-           "OK_STATUSES", "prepare"]
+__all__ = ["simulate", "simulate_batch", "SimResult", "VehicleResult", "InterfaceResult", "Verdict", "History",
+           "SimulationError", "OK_STATUSES", "VERDICT_STATUSES", "prepare"]
 
 #: large Packed arrays a batch shares when every design has the same (see core.simulation.run_batch)
 _SHAREABLE = ("wr_geometry", "tr_Ys", "tr_YsT")
@@ -54,8 +57,17 @@ _MESSAGES = {
     "runaway": (f"a carbody or frame moved more than {_sim.RUNAWAY_DISPLACEMENT} m or "
                 f"{_sim.RUNAWAY_ROTATION} rad from its static state: outside the model's range"),
     "off_track": "a wheelset left its car's track section (longer run than the section allows)",
-    "derailed": "a wheel lifted above its flange and moved laterally off the rail: derailed",
+    "derailed": "a wheel lifted above the derailment limit (verdicts.derailment_lift_fraction of its flange "
+                "height): it has left the rail (EN 15227: each bogie keeps a wheelset on the track)",
+    "override": "the ends of an interface moved vertically against each other past verdicts.override_motion_limit "
+                "while pressing on each other, or the anti-climber plates lost their overlap: override",
+    "survival_space": "a vehicle's end crushed past its crush zone into the survival space by more than "
+                      "verdicts.survival_space_limit (EN 15227: at most 50 mm)",
 }
+
+#: failure statuses judged on the whole run (the compiled loop runs on; the verdict reads its
+#: indicators at the end), in the order a result reports the first that applies
+VERDICT_STATUSES = ("override", "survival_space")
 
 _CAR_CHANNELS, _IF_CHANNELS, _ENERGY_CHANNELS = _sim.CAR_CHANNELS, _sim.IF_CHANNELS, _sim.ENERGY_CHANNELS
 
@@ -89,9 +101,48 @@ class VehicleResult:
         return {"name": self.name, "side": self.side, "index": self.index,
                 "wheel_lift_m": ind.wheel_lift, "car_end_crush_m": ind.car_end_crush,
                 "end_crush_m": dict(self.end_crush),
-                "acceleration_m_s2": ind.acceleration,
+                "acceleration_m_s2": ind.acceleration, "acceleration_signed_m_s2": ind.acceleration_signed,
+                "mean_deceleration_m_s2": ind.mean_deceleration, "survival_space_m": ind.survival_space,
                 "index_wheel_lift": self.indices[0], "index_crush": self.indices[1],
                 "index_acceleration": self.indices[2], "vss": self.vss, "in_tcss": self.in_tcss}
+
+
+@dataclass(frozen=True)
+class InterfaceResult:
+    """One interface's override indicators (docs/model-notes.md, "Verdicts")."""
+
+    name: str  #: "heading" or e.g. "moving A1-A2"
+    kind: str  #: "heading" or "intermediate"
+    loaded: bool  #: the ends pressed on each other at some time (heading: couplers, anti-climbers or ends)
+    #: vertical offset of end b relative to end a at the first load [m]
+    offset_at_load: float
+    #: largest change of that offset while loaded [m]: the relative vertical motion of the two ends
+    override_motion: float
+    #: smallest vertical overlap of the anti-climber plates while their faces stood at contact
+    #: distance [m] (heading interface; None elsewhere or when the faces never met)
+    anti_climber_overlap: float | None
+    coupler_overload: str  #: "none", "sheared" or "buckled"
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "kind": self.kind, "loaded": self.loaded, "offset_at_load_m": self.offset_at_load,
+                "override_motion_m": self.override_motion, "anti_climber_overlap_m": self.anti_climber_overlap,
+                "coupler_overload": self.coupler_overload}
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """One EN 15227 criterion: passed or not, the value against its limit, and where."""
+
+    criterion: str  #: "derailment", "override", "survival_space" or "deceleration"
+    passed: bool
+    value: float  #: the worst value over the vehicles or interfaces [m or m/s^2]
+    limit: float
+    where: str  #: the vehicle or interface of the worst value ("" if none)
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        return {"passed": self.passed, "value": self.value, "limit": self.limit, "where": self.where,
+                "note": self.note}
 
 
 class History:
@@ -193,6 +244,11 @@ class SimResult:
     #: clamped to its edge (core info[3]); 0 in a clean run. Not a failure status: see
     #: OUT_OF_TABLE_NOTE.
     out_of_table: int = 0
+    #: per interface (same order as ``interfaces``): override indicators
+    interface_results: tuple[InterfaceResult, ...] = field(default=())
+    #: criterion -> :class:`Verdict` (derailment, override, survival_space, deceleration); a failed
+    #: derailment, override or survival-space verdict is the run's failure status
+    verdicts: dict[str, Verdict] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -216,6 +272,8 @@ class SimResult:
             "out_of_table": self.out_of_table,
             "warnings": list(self.warnings),
             "coupler_overload": dict(zip(self.interfaces, self.coupler_overload)),
+            "interfaces": [i.to_dict() for i in self.interface_results],
+            "verdicts": {k: v.to_dict() for k, v in self.verdicts.items()},
         })
 
     def save(self, directory: str | os.PathLike) -> Path:
@@ -245,15 +303,38 @@ class SimResult:
         lim = (s["wheel_lift_limit_m"], s["crush_limit_m"], s["acceleration_limit_m_s2"])
         lines.append("")
         lines.append(f"  {'vehicle':<14}{'wheel lift':>12}{'crush':>10}{'acc 30 ms':>11}"
-                     f"{'Idx wl':>9}{'Idx cru':>9}{'Idx acc':>9}{'VSS':>8}")
+                     f"{'Idx wl':>9}{'Idx cru':>9}{'Idx acc':>9}{'VSS':>8}  {'decel 30 ms':>11}{'pulse':>8}"
+                     f"{'survival':>11}")
         lines.append(f"  {'limit':<14}{lim[0] * 1e3:>9.1f} mm{lim[1] * 1e3:>7.1f} mm"
-                     f"{lim[2] / GRAVITY:>9.2f} g")
+                     f"{lim[2] / GRAVITY:>9.2f} g{'':>35}{s['deceleration_limit_m_s2'] / GRAVITY:>7.2f} g"
+                     f"{s['survival_space_limit_m'] * 1e3:>8.1f} mm")
         for v in self.vehicles:
             i = v.indicators
             mark = "" if v.in_tcss else "  (not summed)"
             lines.append(f"  {v.name:<14}{i.wheel_lift * 1e3:>9.1f} mm{i.car_end_crush * 1e3:>7.1f} mm"
                          f"{i.acceleration / GRAVITY:>9.2f} g{v.indices[0]:>9.2f}{v.indices[1]:>9.2f}"
-                         f"{v.indices[2]:>9.2f}{v.vss:>8.3f}{mark}")
+                         f"{v.indices[2]:>9.2f}{v.vss:>8.3f}  {i.acceleration_signed / GRAVITY:>9.2f} g"
+                         f"{i.mean_deceleration / GRAVITY:>6.2f} g{i.survival_space * 1e3:>8.1f} mm{mark}")
+        lines.append(f"  (decel 30 ms: the same 30 ms mean with its sign, deceleration positive, a push forward "
+                     f"negative; pulse: mean deceleration over the collision pulse)")
+        if self.interface_results:
+            lines.append("")
+            lines.append(f"  {'interface':<18}{'override motion':>16}{'a-c overlap':>13}   coupler")
+            lines.append(f"  {'limit':<18}{s['override_motion_limit_m'] * 1e3:>13.1f} mm{'> 0':>13}")
+            for it in self.interface_results:
+                ov = "-" if it.anti_climber_overlap is None else f"{it.anti_climber_overlap * 1e3:.1f} mm"
+                mot = f"{it.override_motion * 1e3:.1f} mm" if it.loaded else "never loaded"
+                lines.append(f"  {it.name:<18}{mot:>16}{ov:>13}   {it.coupler_overload}")
+        if self.verdicts:
+            lines.append("")
+            lines.append("  verdicts (EN 15227): " + ", ".join(
+                f"{k.replace('_', ' ')} {'pass' if v.passed else 'FAIL'}" for k, v in self.verdicts.items()))
+            for k, v in self.verdicts.items():
+                if not v.passed:
+                    lines.append(f"    {k.replace('_', ' ')}: {v.value * 1e3 if k != 'deceleration' else v.value / GRAVITY:.1f}"
+                                 f" {'mm' if k != 'deceleration' else 'g'} at {v.where} (limit "
+                                 f"{v.limit * 1e3 if k != 'deceleration' else v.limit / GRAVITY:.1f}"
+                                 f" {'mm' if k != 'deceleration' else 'g'}){': ' + v.note if v.note else ''}")
         e = self.energy
         ke = e["initial_kinetic"]
         lines.append("")
@@ -620,20 +701,56 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
     energy["balance_error_end"] = bal_end
 
     tc = config.tcss
+    vd = config.verdicts
     wl_limit = tc.wheel_lift_limit_fraction * info.flange_height
+    derail_limit = vd.derailment_lift_fraction * info.flange_height
     limits = (wl_limit, tc.crush_limit, tc.acceleration_limit)
     approach = np.array([float(ist[k, _sim.I_CE + _dev.ES_XMAX]) for k in range(ni)])
     if_pairs = np.array([(itf.car_a, itf.car_b) for itf in layout.interfaces], dtype=np.int64).reshape(ni, 2)
     per_end, crush = car_end_crush(approach, if_pairs, nc, tc.crush_reading, _end_shares(config, info))
+    # survival space: each end's own crush (half its pair's: in series at one force) past its zone
+    zones = {"cab": config.car_ends.cab.length, "intermediate": config.car_ends.intermediate.length}
+    survival = np.zeros(nc)
+    for k, itf in enumerate(layout.interfaces):
+        for c, end in ((itf.car_a, itf.end_a), (itf.car_b, itf.end_b)):
+            own = 0.5 * max(approach[k], 0.0)
+            survival[c] = max(survival[c], survival_space(own, zones[_end_kind(config, layout, c, end)]))
+    t_h = h[:, 0]
     vehicles = []
     for c, car in enumerate(layout.cars):
-        ind = VehicleIndicators(float(lift[c]), float(crush[c]), float(acc[c]))
+        # the channel is global x; a trainset's own sense faces the collision: +x moving, -x standing
+        v_own = (1.0 if car.side == "moving" else -1.0) * h[:, 1 + c * _sim.CH_CAR + _sim.CH_VX]
+        ok_hist = rows >= 2 and bool(np.all(np.isfinite(v_own)))
+        signed = signed_window_extreme(t_h, v_own, tc.acceleration_window) if ok_hist else float("nan")
+        pulse = pulse_mean_deceleration(t_h, v_own) if ok_hist else float("nan")
+        ind = VehicleIndicators(float(lift[c]), float(crush[c]), float(acc[c]), signed, pulse, float(survival[c]))
         idx = indicator_indices(ind, *limits)
         in_tcss = tc.vehicles == "both" or car.side == "moving"
         ends = tuple((if_names[k], float(per_end[k, e])) for k in range(ni) for e in range(2) if if_pairs[k, e] == c)
         vehicles.append(VehicleResult(names[c], car.side, car.index, ind, idx, vehicle_safety_score(idx), in_tcss,
                                       ends))
+    overload = []
+    for k, itf in enumerate(layout.interfaces):
+        flags = [ist[k, o + _dev.CS_SHEARED] for o in (_sim.I_CA, _sim.I_CB)] if itf.kind == "heading" else \
+            [ist[k, _sim.I_CA + _dev.CS_SHEARED]]
+        buckled = ist[k, _sim.I_CA + _dev.CS_BUCKLED] > 0.5
+        overload.append("sheared" if max(flags) > 0.5 else "buckled" if buckled else "none")
+    itf_results = []
+    plate = config.devices.anti_climber.plate_height
+    for k, itf in enumerate(layout.interfaces):
+        st = ist[k]
+        met = itf.kind == "heading" and (st[_sim.I_AC + _dev.AS_DMAX] > 0.0 or st[_sim.I_ACDZ] > 0.0)
+        overlap = plate - float(st[_sim.I_ACDZ]) if itf.kind == "heading" and met else None
+        itf_results.append(InterfaceResult(if_names[k], itf.kind, bool(st[_sim.I_LOADED] > 0.5), float(st[_sim.I_DZ0]),
+                                           float(st[_sim.I_OVM]), overlap, overload[k]))
+    verdicts = _verdicts(status, vd, derail_limit, vehicles, itf_results)
     ok = status in OK_STATUSES
+    if ok:
+        for name in VERDICT_STATUSES:
+            if not verdicts[name].passed:
+                status = name
+                ok = False
+                break
     values_finite = all(math.isfinite(x) for v in vehicles for x in (v.vss,))
     tcss = train_collision_state_score([v.vss for v in vehicles if v.in_tcss]) if ok and values_finite else None
     if ok and not values_finite:
@@ -645,34 +762,65 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
         warn.append(f"a wheelset pose left the contact table {oot} times (clamped to its edge; about "
                     f"{100 * per_wheel_step:.3g} % of wheel-steps): contact forces there are the edge's, "
                     "not the pose's")
-    lifted = [v.name for v in vehicles if v.indicators.wheel_lift > info.flange_height]
-    if lifted:
-        warn.append(f"wheel lift above the flange height ({info.flange_height * 1e3:.1f} mm) on "
-                    f"{', '.join(lifted)}: derailment is likely (the run kept the wheelsets laterally on the table)")
-    for k, itf in enumerate(layout.interfaces):
-        zl = config.car_ends.cab.length if itf.kind == "heading" else config.car_ends.intermediate.length
-        # each end has its own crush zone: its share of the pair's crush (half, at equal force)
-        own = 0.5 * approach[k]
-        if own > zl:
-            warn.append(f"car-end crush {own:.3f} m of each end at {if_names[k]} exceeds the crush-zone length {zl} m")
+    warn.extend(_fit_warnings(config, packed, info, ist, if_names))
     settings = {"wheel_lift_limit_m": wl_limit, "crush_limit_m": tc.crush_limit,
                 "acceleration_limit_m_s2": tc.acceleration_limit, "acceleration_window_s": tc.acceleration_window,
                 "vehicles": tc.vehicles, "crush_reading": tc.crush_reading,
                 "attitude": config.scenario.attitude, "flange_height_m": info.flange_height,
+                "derailment_lift_m": derail_limit, "override_motion_limit_m": vd.override_motion_limit,
+                "anti_climber_plate_height_m": plate,
+                "survival_space_limit_m": vd.survival_space_limit, "deceleration_limit_m_s2": vd.deceleration_limit,
                 "time_step_s": info.time_step, "method": config.integration.method,
                 "fidelity": config.integration.fidelity,
                 "stable_step_s": info.stable_step, "stiffest_element": info.stiffest}
-    overload = []
-    for k, itf in enumerate(layout.interfaces):
-        flags = [ist[k, o + _dev.CS_SHEARED] for o in (_sim.I_CA, _sim.I_CB)] if itf.kind == "heading" else \
-            [ist[k, _sim.I_CA + _dev.CS_SHEARED]]
-        buckled = ist[k, _sim.I_CA + _dev.CS_BUCKLED] > 0.5
-        overload.append("sheared" if max(flags) > 0.5 else "buckled" if buckled else "none")
     return SimResult(status=status, message=_MESSAGES[status], tcss=tcss, vehicles=tuple(vehicles),
                      energy=energy, history=history, settings=settings,
                      end_time=steps * info.time_step, steps=steps, wall_time=wall,
                      warnings=tuple(warn), config_name=config.name, interfaces=tuple(if_names),
-                     coupler_overload=tuple(overload), out_of_table=oot)
+                     coupler_overload=tuple(overload), out_of_table=oot, interface_results=tuple(itf_results),
+                     verdicts=verdicts)
+
+
+def _verdicts(status: str, vd, derail_limit: float, vehicles, itf_results) -> dict[str, Verdict]:
+    """The EN 15227 criteria of a run (docs/model-notes.md, "Verdicts")."""
+    def worst(items, key):
+        vals = [(key(x), x.name) for x in items]
+        vals = [(v, n) for v, n in vals if math.isfinite(v)]
+        return max(vals) if vals else (0.0, "")
+
+    lift, lift_at = worst(vehicles, lambda v: v.indicators.wheel_lift)
+    derailed = status == "derailed"
+    out = {"derailment": Verdict("derailment", not derailed and lift <= derail_limit, lift, derail_limit, lift_at,
+                                 "the run ended there" if derailed else "")}
+    motion, motion_at = worst([i for i in itf_results if i.loaded], lambda i: i.override_motion)
+    lost = [i.name for i in itf_results if i.anti_climber_overlap is not None and i.anti_climber_overlap <= 0.0]
+    note = f"anti-climber plates lost their overlap at {', '.join(lost)}" if lost else ""
+    out["override"] = Verdict("override", motion <= vd.override_motion_limit and not lost, motion,
+                              vd.override_motion_limit, motion_at, note)
+    surv, surv_at = worst(vehicles, lambda v: v.indicators.survival_space)
+    out["survival_space"] = Verdict("survival_space", surv <= vd.survival_space_limit, surv, vd.survival_space_limit,
+                                    surv_at)
+    dec, dec_at = worst(vehicles, lambda v: v.indicators.mean_deceleration)
+    out["deceleration"] = Verdict("deceleration", dec <= vd.deceleration_limit, dec, vd.deceleration_limit, dec_at,
+                                  "reported; charged in the TCSS through the 30 ms acceleration")
+    return out
+
+
+def _fit_warnings(config: Config, packed, info: PackInfo, ist, if_names) -> list[str]:
+    """Where the car-end law left the range of its fits: a steady coefficient eta capped at
+    car_ends.steady_ratio_max (Eq. 16-20 extrapolated, a plateau above the peak force)."""
+    out = []
+    for k in range(ist.shape[0]):
+        ce = ist[k, _sim.I_CE:_sim.I_CE + _dev.CAR_END_NSTATE]
+        if ce[_dev.ES_STARTED] < 0.5:
+            continue
+        p = packed.ce_par[k]
+        raw = p[_dev.EP_ETA_STATIC] * _dev.xi_eta_velocity(_dev.velocity_ratio(ce[_dev.ES_VIMPACT]))
+        if raw > p[_dev.EP_ETA_MAX]:
+            out.append(f"car-end steady coefficient eta = {raw:.3f} at {if_names[k]} (fits of Eq. 16-20 at an approach "
+                       f"of {ce[_dev.ES_VIMPACT]:.2f} m/s, below their 10-40 m/s) capped at "
+                       f"car_ends.steady_ratio_max = {p[_dev.EP_ETA_MAX]:g}: no steady force above P_max")
+    return out
 
 
 OUT_OF_TABLE_NOTE = (

@@ -21,7 +21,7 @@ unless ``modes`` says otherwise):
 - ``en15227``: EN 15227 scenario 1 (not a paper study): the config's identical trainsets at
   36 km/h, with the 40 mm vertical offset (moving carbodies raised) and without; each vehicle's
   wheel lift, crush and 30 ms acceleration against the limits, and override at the heading
-  interface (:data:`OVERRIDE_LIMIT`), pass or fail (:func:`en15227_assessment`);
+  interface and the other EN 15227 verdicts of the result, pass or fail (:func:`en15227_assessment`);
 - ``sensitivity``: the open parameters (docs/model.md "open" items, ``[assumption]`` values of
   configs/paper.yaml), one at a time, low and high around the base config, the base config's
   overload mode only (:data:`SENSITIVITY`), plus diagnostic cases that are not part of the
@@ -66,7 +66,7 @@ from .storage import open_storage
 
 __all__ = ["Case", "Study", "STUDIES", "PAPER_STUDIES", "SENSITIVITY", "MODES", "study_cases",
            "run_study", "read_csv", "write_csv", "plot_study", "case_row", "CSV_COLUMNS", "StudyError",
-           "EN15227_SPEED", "EN15227_OFFSETS", "OVERRIDE_LIMIT", "en15227_assessment", "TCSS_TERMS",
+           "EN15227_SPEED", "EN15227_OFFSETS", "VERDICT_FAILURES", "en15227_assessment", "TCSS_TERMS",
            "sensitivity_ranking", "FAILURE_TCSS", "PAPER_TABLE4", "STUDIES"]
 
 MODES = ("instability", "shear")
@@ -252,12 +252,6 @@ def _sensitivity(base, modes) -> list[Case]:
 EN15227_SPEED = 10.0
 #: vertical offset of the units for the overriding check (and the level case) [m]
 EN15227_OFFSETS = (0.0, 0.04)
-#: Override [assumption]: the two cab ends at the heading interface move vertically relative to
-#: each other (their offset beyond the initial one, from the "heading/end_dz" history) by more
-#: than this [m]: half of a typical 200 mm toothed anti-climber plate, beyond which the teeth
-#: overlap by less than half and one end rides over the other. The measured offsets are stored,
-#: so a model with the plates' real heights can judge them again.
-OVERRIDE_LIMIT = 0.1
 
 
 def _same_trainsets(base) -> bool:
@@ -298,8 +292,9 @@ def _en15227(base, modes) -> list[Case]:
 
 def en15227_assessment(row: Mapping) -> dict:
     """Pass or fail of one en15227 row (CSV or :func:`case_row`): each vehicle's wheel lift,
-    crush and 30 ms acceleration against the row's limits, and override at the heading
-    interface (:data:`OVERRIDE_LIMIT`). A run that did not end normally fails."""
+    crush and 30 ms acceleration against the row's limits (the TCSS's readings), and the
+    result's own EN 15227 verdicts (``SimResult.verdicts``: derailment, override, survival space,
+    deceleration). A run that ended without a TCSS for another reason (diverged, ...) fails."""
     vehicles = json.loads(row.get("vehicles") or "[]")
     lim = (row.get("wheel_lift_limit_m"), row.get("crush_limit_m"), row.get("acceleration_limit_m_s2"))
     checks = []
@@ -307,12 +302,19 @@ def en15227_assessment(row: Mapping) -> dict:
         vals = (v["wheel_lift_m"], v["crush_m"], v["acceleration_m_s2"])
         ok = [x is not None and m is not None and x <= m for x, m in zip(vals, lim)]  # a missing value fails
         checks.append({**v, "wheel_lift_ok": ok[0], "crush_ok": ok[1], "acceleration_ok": ok[2], "ok": all(ok)})
-    move = row.get("heading_end_offset_change_m")
-    override = move is None or move > OVERRIDE_LIMIT
-    normal = row.get("status") in ("end_time", "collision_over")
-    return {"vehicles": checks, "override": override, "offset_change_m": move,
-            "offset_max_m": row.get("heading_max_end_offset_m"), "run_ok": normal,
-            "passed": normal and not override and bool(checks) and all(c["ok"] for c in checks)}
+    verdicts = {k: bool(v.get("passed")) for k, v in json.loads(row.get("verdicts") or "{}").items()}
+    override = not verdicts.get("override", False)  # a missing verdict fails
+    status = row.get("status")
+    judged = status in ("end_time", "collision_over") or status in VERDICT_FAILURES
+    return {"vehicles": checks, "verdicts": verdicts, "override": override,
+            "offset_change_m": row.get("heading_end_offset_change_m"),
+            "offset_max_m": row.get("heading_max_end_offset_m"), "run_ok": judged,
+            "passed": judged and bool(verdicts) and all(verdicts.values()) and bool(checks)
+            and all(c["ok"] for c in checks)}
+
+
+#: failure statuses that are EN 15227 verdicts (the run was judged, not lost)
+VERDICT_FAILURES = ("derailed", "override", "survival_space")
 
 
 STUDIES: dict[str, Study] = {s.name: s for s in (
@@ -392,7 +394,8 @@ CSV_COLUMNS = (
     "lead_standing_wheel_lift_m", "lead_standing_crush_m", "lead_standing_acceleration_m_s2", "lead_standing_vss",
     "lead_moving_max_pitch_rad", "lead_moving_max_rise_m", "lead_moving_lift_time_s",
     "intermediate_coupler_max_force_N", "intermediate_coupler_max_compression_m", "intermediate_overload_force_N",
-    "heading_max_end_offset_m", "heading_end_offset_change_m",
+    "heading_max_end_offset_m", "heading_end_offset_change_m", "heading_anti_climber_overlap_m",
+    "override_motion_m", "override_at", "max_survival_space_m", "max_mean_deceleration_m_s2", "verdicts",
     "wheel_lift_limit_m", "crush_limit_m", "acceleration_limit_m_s2", "vehicles",
     *(f"energy_{k}_J" for k in _ENERGY), "energy_balance_error",
     "end_time_s", "wall_s", "warnings", "config", "config_hash", "model_hash", "overrides", "note",
@@ -458,7 +461,18 @@ def case_row(case: Case, result, config_name: str, config_hash: str, *,
     if "heading" in result.interfaces and h.t.size:
         dz = h["heading/end_dz"]  # standing cab end minus moving cab end [m]
         row["heading_max_end_offset_m"] = _f(np.max(np.abs(dz)))
-        row["heading_end_offset_change_m"] = _f(np.max(np.abs(dz - dz[0])))
+    for it in result.interface_results:
+        if it.name == "heading":
+            # the core's full-rate reading from the first load (the couplers meet at t = 0)
+            row["heading_end_offset_change_m"] = _f(it.override_motion)
+            row["heading_anti_climber_overlap_m"] = _f(it.anti_climber_overlap)
+    vd = result.verdicts
+    if vd:
+        row["override_motion_m"], row["override_at"] = _f(vd["override"].value), vd["override"].where
+        row["max_survival_space_m"] = _f(vd["survival_space"].value)
+        row["max_mean_deceleration_m_s2"] = _f(vd["deceleration"].value)
+        row["verdicts"] = json.dumps({k: {"passed": v.passed, "value": _f(v.value), "limit": _f(v.limit),
+                                          "where": v.where} for k, v in vd.items()}, sort_keys=True)
     st = result.settings
     row["wheel_lift_limit_m"] = _f(st.get("wheel_lift_limit_m"))
     row["crush_limit_m"] = _f(st.get("crush_limit_m"))
@@ -495,7 +509,7 @@ def write_csv(path: str | os.PathLike, rows: Iterable[Mapping]) -> Path:
 
 
 _TEXT = {"study", "case", "mode", "parameter", "label", "side", "status", "max_wheel_lift_car", "warnings", "config",
-         "config_hash", "model_hash", "overrides", "note", "vehicles"}
+         "config_hash", "model_hash", "overrides", "note", "vehicles", "override_at", "verdicts"}
 _NUMERIC = set(CSV_COLUMNS) - _TEXT
 
 

@@ -229,6 +229,10 @@ def test_series_solver_reads_the_couplers_by_value_bit_for_bit(dev, paper_config
         assert sa[cd.CS_SHEARED] + sb[cd.CS_SHEARED] >= 1
 
 
+def _full_overlap(p, s, x):
+    return cd.anti_climber_force(p, s, x, 1.0)
+
+
 def test_anti_climber_eq22_and_cycle_area(dev, paper_config):
     ac = paper_config.devices.anti_climber
     p = md.anti_climber_params(ac, gap=0.05)
@@ -237,10 +241,10 @@ def test_anti_climber_eq22_and_cycle_area(dev, paper_config):
     du = fs / ka
     # Eq. 22 on the virgin path, each branch
     for x, ref in ((0.03, 0.0), (dg + 0.5 * du, 0.5 * fs), (dg + du + 0.3, fs), (dg + du + ds + 0.01, fs + ka * 0.01)):
-        assert cd.anti_climber_force(p, md.new_anti_climber_state(), x) == pytest.approx(ref, rel=1e-12)
+        assert cd.anti_climber_force(p, md.new_anti_climber_state(), x, 1.0) == pytest.approx(ref, rel=1e-12)
     d = dg + du + 0.3
     x = _path([0.0, d, 0.1, d, 0.2])
-    f = _drive(cd.anti_climber_force, p, s, x)
+    f = _drive(_full_overlap, p, s, x)
     area = Polygon([(dg, 0), (dg + du, fs), (d, fs), (d - du, 0)]).area  # = fs (d - dg - du)
     absorbed, stored = cd.anti_climber_energy(p, s, x[-1])
     assert absorbed == pytest.approx(area, rel=1e-12)
@@ -251,7 +255,7 @@ def test_anti_climber_eq22_and_cycle_area(dev, paper_config):
     # partial unload: stored elastic energy F^2 / (2 k_a) and the identity
     s2 = md.new_anti_climber_state()
     x = _path([0.0, d, d - 0.5 * du])
-    f = _drive(cd.anti_climber_force, p, s2, x)
+    f = _drive(_full_overlap, p, s2, x)
     a2, st2 = cd.anti_climber_energy(p, s2, x[-1])
     assert st2 == pytest.approx((0.5 * fs) ** 2 / (2 * ka), rel=1e-9)
     assert a2 + st2 == pytest.approx(_work(x, f), rel=1e-4)
@@ -260,6 +264,7 @@ def test_anti_climber_eq22_and_cycle_area(dev, paper_config):
 def test_anti_climber_interlock(dev, paper_config):
     ac = paper_config.devices.anti_climber
     p, s = dev.anti_climber, md.new_anti_climber_state()
+    s[cd.AS_PHI] = 1.0  # the plates overlap fully (anti_climber_series sets it each call)
     hold = 0.3 * ac.interlock_release_force / ac.interlock_stiffness  # a slip the teeth hold
     assert cd.anti_climber_interlock(p, s, 0.0, 0.01) == 0.0  # faces apart: no interlock
     assert cd.anti_climber_interlock(p, s, 5e5, 0.01) == 0.0  # engages at the current offset
@@ -281,7 +286,35 @@ def test_anti_climber_window_and_bottom(dev, paper_config):
     xb = cd.anti_climber_bottom(p)
     assert xb == pytest.approx(p[cd.AP_DG] + ac.steady_force / ac.contact_stiffness + ac.stroke)
     s = md.new_anti_climber_state()
-    assert cd.anti_climber_force(p, s, xb - 1e-9) == pytest.approx(ac.steady_force)  # end of the plateau
+    assert cd.anti_climber_force(p, s, xb - 1e-9, 1.0) == pytest.approx(ac.steady_force)  # end of the plateau
+
+
+def test_anti_climber_force_and_energy_follow_the_overlap(dev, paper_config):
+    # plates of height H offset by dz overlap over H - |dz|: that share of the teeth carries the
+    # crush, and the energy booked is the law's work at that share
+    ac = paper_config.devices.anti_climber
+    p = dev.anti_climber
+    H = ac.plate_height
+    assert cd.anti_climber_overlap(p, 0.0) == 1.0
+    assert cd.anti_climber_overlap(p, 0.1 * H) == pytest.approx(0.9)
+    assert cd.anti_climber_overlap(p, -0.75 * H) == pytest.approx(0.25)
+    assert cd.anti_climber_overlap(p, 1.1 * H) == 0.0
+    xb = cd.anti_climber_bottom(p)
+    x = _path([0.0, 0.8 * xb, 0.6 * xb, 0.9 * xb])
+    s_full, s_part = md.new_anti_climber_state(), md.new_anti_climber_state()
+    f_full = _drive(_full_overlap, p, s_full, x)
+    f_part = _drive(lambda p, s, xi: cd.anti_climber_force(p, s, xi, 0.4), p, s_part, x)
+    assert np.allclose(f_part, 0.4 * f_full, rtol=1e-12, atol=0.0)
+    a_full, e_full = cd.anti_climber_energy(p, s_full, x[-1])
+    a_part, e_part = cd.anti_climber_energy(p, s_part, x[-1])
+    assert a_part == pytest.approx(0.4 * a_full, rel=1e-12) and e_part == pytest.approx(0.4 * e_full, rel=1e-12)
+    assert a_part + e_part == pytest.approx(_work(x, f_part), rel=1e-4)  # work = absorbed + stored
+    # the dz passed to the series device sets the overlap
+    s = md.new_anti_climber_state()
+    f, _, _ = cd.anti_climber_series(p, s, 0.9 * xb, -1.0, 0.0, 0.5 * H)
+    s1 = md.new_anti_climber_state()
+    f1, _, _ = cd.anti_climber_series(p, s1, 0.9 * xb, -1.0, 0.0, 0.0)
+    assert f == pytest.approx(0.5 * f1, rel=1e-12)
 
 
 def test_stops_eq23(dev, paper_config):

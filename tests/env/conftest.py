@@ -17,6 +17,9 @@ class FakeIndicators:
     wheel_lift: float
     car_end_crush: float
     acceleration: float
+    acceleration_signed: float = 0.0
+    mean_deceleration: float = 0.0
+    survival_space: float = 0.0
 
 
 @dataclass

@@ -51,7 +51,9 @@ def test_one_step_episode_and_python_types(fake_sim):
     assert reward == -fake_sim.tcss(cfg)
     assert info["status"] == "ok" and info["tcss"] == -reward and not info["penalised"]
     assert info["design"] == d and info["design"]["intermediate_overload"] == "instability"
-    assert info["indicators"]["moving A1"] == {"wheel_lift": 0.001, "car_end_crush": 0.02, "acceleration": 30.0}
+    assert info["indicators"]["moving A1"] == {"wheel_lift": 0.001, "car_end_crush": 0.02, "acceleration": 30.0,
+                                               "acceleration_signed": 0.0, "mean_deceleration": 0.0,
+                                               "survival_space": 0.0}
     assert info["energy"]["balance_error"] == 1e-4
     assert info["scenario"]["impact_speed"] == pytest.approx(48 / 3.6)
 

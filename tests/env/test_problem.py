@@ -73,9 +73,13 @@ def test_constraint_values_on_a_real_run():
     env.reset(seed=0)
     *_, info = env.step(np.zeros(3, np.float32))
     c = info["constraints"]
-    assert set(c) == {"wheel_lift", "offset", "rotation", "max"}
-    flange = env.problem.config and crash_env.simulate(env._last_config).settings["flange_height_m"]
+    assert set(c) == {"wheel_lift", "override", "anti_climber_overlap", "survival_space", "offset", "rotation", "max"}
+    r = crash_env.simulate(env._last_config)
+    limit = r.settings["derailment_lift_m"]
+    assert limit == pytest.approx(r.settings["flange_height_m"])  # the default: the flange height itself
     lift = max(v["wheel_lift"] for v in info["indicators"].values())
-    assert c["wheel_lift"] == pytest.approx(lift / flange)
+    assert c["wheel_lift"] == pytest.approx(lift / limit)
+    assert c["override"] == pytest.approx(r.verdicts["override"].value / r.settings["override_motion_limit_m"])
+    assert c["survival_space"] == pytest.approx(r.verdicts["survival_space"].value / r.settings["survival_space_limit_m"])
     assert all(math.isfinite(x) and x >= 0 for x in c.values())
     assert info["constraint"] == pytest.approx(c["max"] - 1.0)

@@ -66,7 +66,8 @@ def test_elastic_branch_eq10(interface, paper_config):
     tau = crash_env.shape_coefficient(interface.section, Polygon(interface.section).centroid.coords[0])
     k = lam * c.case_coefficient * math.pi * c.youngs_modulus / (2 * (1 - c.poisson_ratio**2)) * area / tau
     assert out[cd.EO_P] == pytest.approx(k * 1e-5, rel=1e-10)
-    assert (s[cd.ES_LAMBDA], s[cd.ES_ETA]) == pytest.approx((lam, eta), rel=1e-12)
+    # eta as fitted, capped at car_ends.steady_ratio_max (1: no plateau above the peak)
+    assert (s[cd.ES_LAMBDA], s[cd.ES_ETA]) == pytest.approx((lam, min(eta, c.steady_ratio_max)), rel=1e-12)
     assert out[cd.EO_AREA] == pytest.approx(area, rel=1e-12)
 
 

@@ -213,7 +213,9 @@ def test_divergence_is_a_status_never_a_number():
     bufs = sim_mod._buffers(p, info)
     S.run(p, *bufs)
     status = S.STATUS_NAMES[int(bufs[-1][0])]
-    assert status in ("diverged", "runaway", "off_track")
+    # the blow-up is caught by whichever check sees it first: a wheel thrown above its flange
+    # (derailed) comes before a non-finite state
+    assert status in ("diverged", "runaway", "off_track", "derailed")
     res = sim_mod._result(cfg, p, info, bufs[2], bufs[3], bufs[4], bufs[5], bufs[6], 0.0)
     assert not res.ok and res.tcss is None
     assert "TCSS: none" in res.table()

@@ -212,7 +212,7 @@ def test_en15227_cases_and_identical_units(paper_config):
 
 
 def test_en15227_study_runs_and_is_assessed(tmp_path, capsys):
-    from crash_env.studies import OVERRIDE_LIMIT, en15227_assessment
+    from crash_env.studies import en15227_assessment
 
     assert cli.main(["study", "en15227", "--config", str(REDUCED), "--out", str(tmp_path), "--quiet"]) == 0
     rows = read_csv(tmp_path / "en15227.csv")
@@ -225,8 +225,12 @@ def test_en15227_study_runs_and_is_assessed(tmp_path, capsys):
         assert r["tcss_moving"] == pytest.approx(10 + a["vehicles"][0]["vss"], rel=1e-12)
         v = a["vehicles"][0]
         assert v["wheel_lift_ok"] == (v["wheel_lift_m"] <= r["wheel_lift_limit_m"])
-        assert a["override"] == (r["heading_end_offset_change_m"] > OVERRIDE_LIMIT)
-        assert a["passed"] == (not a["override"] and all(x["ok"] for x in a["vehicles"]))
+        # the verdict is the result's: the heading ends' motion against the config's limit (or the
+        # anti-climber plates' overlap lost)
+        lost = r["heading_anti_climber_overlap_m"] is not None and r["heading_anti_climber_overlap_m"] <= 0
+        assert a["override"] == (r["heading_end_offset_change_m"] > 0.1016 or lost)
+        assert a["override"] == (r["status"] == "override")
+        assert a["passed"] == (all(a["verdicts"].values()) and all(x["ok"] for x in a["vehicles"]))
     # the 40 mm case starts with the moving cab end 40 mm up: end_dz = standing - moving
     assert rows[1]["heading_max_end_offset_m"] >= 0.04 - 1e-9
     assert (tmp_path / "en15227.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -94,6 +94,17 @@ def shear_force_for(tube_force: float, ratio: float = DEFAULT_SHEAR_TUBE_RATIO) 
     return float(tube_force) * float(ratio)
 
 
+class Carrier(Section):
+    """Vertical support under a coupler's shank (docs/model.md 6, coupler carrier): push-only,
+    it holds the shank up against its own carbody once the shank has sunk by its clearance."""
+
+    distance: Positive = field("m", "distance of the carrier ahead of the coupler's pivot, along the shank")
+    clearance: NonNegative = field("m", "vertical play between the shank and the carrier at rest")
+    stiffness: Positive = field("N/m", "vertical stiffness of the carrier")
+    strength: Positive = field("N", "largest vertical force the carrier transmits (it yields at constant force beyond)")
+    friction: NonNegative = field("-", "friction coefficient of the shank sliding sideways on the carrier", default=0.0)
+
+
 class Coupler(Section):
     height: Positive = field("m", "height of the coupler axis above the rail top")
     length: Positive = field("m", "length from the carbody end plane to the coupling face (per car)")
@@ -106,6 +117,8 @@ class Coupler(Section):
     shear_force: Positive = field("N", "force at which the coupler shears off")
     overload: Literal["shear", "instability"] = field("", "behaviour once the overload force is reached")
     instability: Instability
+    carrier: Carrier | None = field("", "vertical support under the shank (none: only the pivot holds the bar)",
+                                    default=None)
 
     @model_validator(mode="after")
     def _curve_consistent(self) -> "Coupler":
@@ -210,7 +223,10 @@ class OctagonSection(Section):
 
 
 class CrushZone(Section):
-    length: Positive = field("m", "l: crush-zone length (usable crush)")
+    length: Positive = field("m", "l: crush-zone length (usable crush); beyond it the survival structure")
+    survival_stiffness: Positive = field(
+        "N/m", "stiffness of the survival structure behind the crush zone: past the zone's length the end's force "
+        "rises from the crush zone's steady force with this slope", default=1.0e8)
     volume_ratio: Positive = field("-", "material volume over enclosed volume", le=1.0)
     section_bottom_height: Positive = field("m", "height of the section's lowest edge above the rail top")
 
@@ -234,6 +250,13 @@ class CarEnds(Section):
     friction_regularisation_speed: Positive = field(
         "m/s", "sliding speed below which car-end friction is scaled down smoothly (v / sqrt(v^2 + v_reg^2))"
     )
+    steady_ratio_max: Positive = field(
+        "-", "largest steady-state coefficient eta (steady force over P_max) the crush zone may take; the fits of "
+        "Eq. 16-20 outside their range can exceed 1 (a plateau above the peak): 1 caps the plateau at P_max",
+        default=1.0)
+    contact_damping_ratio: NonNegative = field(
+        "-", "damping ratio zeta of the car-end contact's elastic (unloading and reloading) branch: c = 2 zeta "
+        "sqrt(K_el m_red), m_red the two carbodies' reduced mass", default=0.0)
     cab: CabEnd
     intermediate: IntermediateEnd
 

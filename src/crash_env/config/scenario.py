@@ -89,3 +89,22 @@ class TCSSSettings(Section):
         "counts one crush twice)",
         default="per_vehicle",
     )
+
+
+class Verdicts(Section):
+    """The EN 15227 pass / fail criteria that a run is judged by besides its TCSS (docs/model-notes.md,
+    "Verdicts"). A failed verdict is a failure status: the run has no TCSS."""
+
+    derailment_lift_fraction: Positive = field(
+        "-", "wheel lift, as a fraction of the flange height, above which a wheel has left the rail: the run ends "
+        "with status derailed (EN 15227: at least one wheelset of each bogie stays on the track)", default=1.0,
+        le=2.0)
+    override_motion_limit: Positive = field(
+        "m", "largest change of the vertical offset of two ends while they press on each other (override: "
+        "49 CFR 238.707(a), 4 in = 0.102 m of underframe elevation difference)", default=0.1016)
+    survival_space_limit: Positive = field(
+        "m", "largest crush of a vehicle's end past its crush zone (EN 15227: at most 50 mm length reduction of "
+        "the survival space)", default=0.05)
+    deceleration_limit: Positive = field(
+        "m/s^2", "largest mean deceleration of a vehicle over the collision pulse (EN 15227: 5 g); reported as a "
+        "verdict, already charged in the TCSS through the 30 ms acceleration", default=5.0 * 9.80665)

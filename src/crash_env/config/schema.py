@@ -6,7 +6,7 @@ from pydantic import model_validator
 
 from .base import Section, closest, field
 from .devices import CarEnds, Devices
-from .scenario import Integration, Scenario, TCSSSettings
+from .scenario import Integration, Scenario, TCSSSettings, Verdicts
 from .track import Track
 from .vehicle import BogieType, CarType, Suspension, Trainsets
 from .wheel_rail import WheelRail
@@ -34,6 +34,7 @@ class Config(Section):
     scenario: Scenario
     integration: Integration
     tcss: TCSSSettings
+    verdicts: Verdicts = field("", "pass / fail criteria besides the TCSS", default=Verdicts())
 
     @model_validator(mode="after")
     def _references_exist(self) -> "Config":

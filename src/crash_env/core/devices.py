@@ -67,7 +67,14 @@ CP_MU = 20  # pivot friction coefficient [-]
 CP_RP = 21  # pivot friction radius [m]
 CP_BSIDE = 22  # buckling side: 0 follow the misalignment, +1 left (+y), -1 right (-y)
 CP_BIMP = 23  # imperfection side (+1 / -1) of an exactly aligned joint (seeded, per coupler)
-COUPLER_NPARAM = 24
+# carrier under the shank (docs/model.md 6, coupler carrier): a push-only vertical support at
+# distance CP_CARD ahead of the pivot that holds the shank up against its own carbody
+CP_CARD = 24  # distance of the carrier from the pivot along the shank [m] (0: no carrier)
+CP_CARG = 25  # vertical clearance between shank and carrier at rest [m]
+CP_CARK = 26  # carrier stiffness [N/m]
+CP_CARF = 27  # carrier strength: largest vertical force it transmits [N]
+CP_CARMU = 28  # friction coefficient of the shank sliding sideways on the carrier [-]
+COUPLER_NPARAM = 29
 
 #: angular-rate regularisation of the pivot friction torque [rad/s]
 PIVOT_FRICTION_RATE = 0.01
@@ -397,6 +404,27 @@ def _pivot_friction(limit, rate, other):
     return limit * rate / math.sqrt(rate * rate + other * other + w * w)
 
 
+@njit(cache=True)
+def carrier_load(p, sink):
+    """The carrier under a coupler shank that has turned down by ``sink`` [rad] relative to its
+    carbody: (vertical force N [N], torque about the pivot N d [N m], elastic energy [J]).
+
+    Push-only: the shank at distance d = CP_CARD from the pivot meets the carrier once d sink
+    exceeds the clearance; then N = k (d sink - clearance), at most the strength CP_CARF (past it
+    the support yields at constant force: a force cap without memory, so the law stays
+    conservative and its energy is the integral of N)."""
+    d = p[CP_CARD]
+    u = d * sink - p[CP_CARG]
+    if u <= 0.0:
+        return 0.0, 0.0, 0.0
+    k = p[CP_CARK]
+    fs = p[CP_CARF]
+    if k * u <= fs:
+        n = k * u
+        return n, n * d, 0.5 * k * u * u
+    return fs, fs * d, 0.5 * fs * fs / k + fs * (u - fs / k)
+
+
 #: out[...] of coupler_bar (float64, length BAR_NOUT)
 BO_FX, BO_FY, BO_FZ = 0, 1, 2  # transverse force on pivot B, global [N] (pivot A gets the opposite)
 BO_TA, BO_TB = 3, 4  # vertical pivot torques T_a, T_b [N m]: carbody c gets the pitch moment -h_c T_c
@@ -417,7 +445,9 @@ def coupler_bar(p, d, dd, slopes, rates, ang0, axial, out):
 
     The bar's angles against carbody c are theta_c = atan2(dz, dx) - slope_z,c - theta_c0 and
     phi_c = atan2(dy, dx) - slope_y,c - phi_c0. Each pivot carries the torque of
-    :func:`swing_torque` (centring, stop) plus a regularised Coulomb friction torque mu |F| r.
+    :func:`swing_torque` (centring, stop) plus a regularised Coulomb friction torque mu |F| r,
+    and, where the coupler has one (CP_CARD > 0), the torque of the carrier under its shank
+    (:func:`carrier_load`) with the friction of the shank sliding sideways on it.
     The potential depends on the pivot positions through the bar's angles, so its gradient
     gives the transverse forces -/+ (T_a + T_b) grad(theta) at B / A, and on the carbody
     attitudes directly (the pitch and yaw moments of BO_TA ... BO_SB): conservative up to the
@@ -446,6 +476,18 @@ def coupler_bar(p, d, dd, slopes, rates, ang0, axial, out):
         tb += _pivot_friction(tf, thd - rates[1], phd - rates[3])
         sa += _pivot_friction(tf, phd - rates[2], thd - rates[0])
         sb += _pivot_friction(tf, phd - rates[3], thd - rates[1])
+    if p[CP_CARD] > 0.0:
+        # the carriers: shank a points from pivot A towards B, so it sinks onto its carrier as
+        # theta_a falls; shank b points back from B, so it sinks as theta_b rises
+        na, ca, ga = carrier_load(p, -tha)
+        nb, cb, gb = carrier_load(p, thbb)
+        ta -= ca
+        tb += cb
+        ea += ga
+        eb += gb
+        if p[CP_CARMU] > 0.0:
+            sa += _pivot_friction(p[CP_CARMU] * na * p[CP_CARD], phd - rates[2], 0.0)
+            sb += _pivot_friction(p[CP_CARMU] * nb * p[CP_CARD], phd - rates[3], 0.0)
     tv = ta + tb
     th = sa + sb
     out[BO_FX] = tv * dz / rv + th * dy / rh
@@ -479,7 +521,9 @@ AS_FMAX = 1  # Eq. 22 force at AS_DMAX [N]
 AS_ENGAGED = 2  # 1 while the teeth are engaged (interlock active)
 AS_Z0 = 3  # relative vertical offset at engagement [m]
 AS_RELEASED = 4  # 1 once the teeth have let go (for good)
-ANTI_CLIMBER_NSTATE = 5
+AS_PHI = 5  # overlap fraction of the plates at the last call [-]
+AS_ABS = 6  # energy absorbed by the crush so far [J] (plastic work at the overlap of each step)
+ANTI_CLIMBER_NSTATE = 7
 
 
 @njit(cache=True)
@@ -503,30 +547,55 @@ def _anti_climber_loading(p, x):
 
 
 @njit(cache=True)
-def anti_climber_force(p, s, x):
-    """Anti-climber force [N] at face approach x [m] (Eq. 22), plastic; updates s in place.
+def anti_climber_overlap(p, dz):
+    """Overlap fraction of the two toothed plates [-]: (H - |dz|) / H for plates of height H whose
+    centres are dz apart vertically, 0 once they no longer overlap."""
+    return max(0.0, 1.0 - abs(dz) / p[AP_H])
 
+
+@njit(cache=True)
+def _anti_climber_plastic(p, x):
+    """Plastic work [J] of the Eq. 22 virgin path up to x: its work less the elastic energy
+    recoverable from there (unloading with k_a)."""
+    f, w = _anti_climber_loading(p, x)
+    return w - 0.5 * f * f / p[AP_KA]
+
+
+@njit(cache=True)
+def anti_climber_force(p, s, x, phi):
+    """Anti-climber force [N] at face approach x [m] with plate overlap fraction phi (Eq. 22,
+    the engaged share of the plates); plastic; updates s in place.
+
+    The force is phi times Eq. 22's: only the rows of teeth that overlap carry load, so a pair
+    offset vertically by a third of its plate height crushes at two thirds of its steady force.
     Beyond the largest approach reached: Eq. 22. Below it: elastic unloading and reloading with
-    the contact stiffness k_a from (d_max, F_max), never below zero, so the force falls to zero
-    within F_max / k_a (the paper's "drops to zero", without a force jump at a velocity
-    reversal) and reloading resumes at the previous maximum.
+    the contact stiffness k_a from (d_max, F_max), never below zero: the force falls to zero
+    within F_max / k_a. This is Eq. 22's "drops to zero" read as an elastic unloading, not a
+    jump: a force that vanished at the first velocity reversal would also vanish under the
+    chatter of the contact, throw away the elastic energy of the crushed absorber at once and
+    reload it from zero at the next approach; the elastic reading keeps both the energy and the
+    force continuous (docs/model-notes.md, "Anti-climber unloading").
+    Energy: each step's increment of plastic work is booked at that step's overlap (AS_ABS).
     """
+    s[AS_PHI] = phi
     if x > s[AS_DMAX]:
         f, _ = _anti_climber_loading(p, x)
+        s[AS_ABS] += phi * (_anti_climber_plastic(p, x) - _anti_climber_plastic(p, s[AS_DMAX]))
         s[AS_DMAX] = x
         s[AS_FMAX] = f
-        return f
-    return max(0.0, s[AS_FMAX] - p[AP_KA] * (s[AS_DMAX] - x))
+        return phi * f
+    return phi * max(0.0, s[AS_FMAX] - p[AP_KA] * (s[AS_DMAX] - x))
 
 
 @njit(cache=True)
 def anti_climber_energy(p, s, x):
-    """(absorbed [J], stored [J]) of the anti-climber crush at approach x (state committed)."""
-    _, w = _anti_climber_loading(p, s[AS_DMAX])
+    """(absorbed [J], stored [J]) of the anti-climber crush at approach x (state committed): the
+    plastic work booked so far, and the elastic energy of the unloading spring at the last
+    overlap (exact while the overlap does not change)."""
     fm = s[AS_FMAX]
     ka = p[AP_KA]
     f = max(0.0, fm - ka * (s[AS_DMAX] - x))
-    return w - 0.5 * fm * fm / ka, 0.5 * f * f / ka
+    return s[AS_ABS], s[AS_PHI] * 0.5 * f * f / ka
 
 
 @njit(cache=True)
@@ -536,7 +605,8 @@ def anti_climber_interlock(p, s, normal_force, dz):
     normal_force: the anti-climber force this step [N]; dz: vertical offset of end B relative
     to end A [m]. The teeth engage when the normal force becomes positive (z0 = dz then) and
     resist relative vertical sliding with -k_i (dz - z0); they let go for good once that force
-    exceeds the release force, and disengage when the faces unload (normal force 0).
+    exceeds the release force of the overlapping teeth (AS_PHI times the full plates'), and
+    disengage when the faces unload (normal force 0).
     """
     if s[AS_RELEASED] > 0.5 or normal_force <= 0.0:
         s[AS_ENGAGED] = 0.0
@@ -545,7 +615,7 @@ def anti_climber_interlock(p, s, normal_force, dz):
         s[AS_ENGAGED] = 1.0
         s[AS_Z0] = dz
     fz = -p[AP_KI] * (dz - s[AS_Z0])
-    if abs(fz) > p[AP_FREL]:
+    if abs(fz) > s[AS_PHI] * p[AP_FREL]:
         s[AS_RELEASED] = 1.0
         s[AS_ENGAGED] = 0.0
         return 0.0
@@ -584,18 +654,19 @@ def anti_climber_series(p, s, face_approach, end_approach, crush_max, dz):
     face_approach: approach of the two faces [m]; end_approach: of the end planes beyond first
     touch [m]; crush_max: the crush zone's largest deformation so far [m]; dz: vertical offset of
     the faces [m]. Out of the plate window the faces carry nothing and whatever the pair stored is
-    released. Inside it the pair's own compression is the face approach less the crush zone's
+    released; inside it they carry their overlap's share (:func:`anti_climber_overlap`). Inside it the pair's own compression is the face approach less the crush zone's
     (plastic) deformation, at most its bottom (:func:`anti_climber_bottom`): beyond that it is a
     solid block pushing the crush zone. Returns (force [N], stack [m]: face approach beyond the
     bottom, -1e300 out of the window, compression used [m]).
     """
     if not anti_climber_in_window(p, dz):
+        s[AS_PHI] = 0.0
         return 0.0, -1e300, s[AS_DMAX] - s[AS_FMAX] / p[AP_KA]
     xb = anti_climber_bottom(p)
     stack = face_approach - xb
     xcz = max(crush_max, end_approach, stack, 0.0)
     xac = min(face_approach - xcz, xb)
-    return anti_climber_force(p, s, xac), stack, xac
+    return anti_climber_force(p, s, xac, anti_climber_overlap(p, dz)), stack, xac
 
 
 @njit(cache=True)
@@ -691,7 +762,11 @@ EP_MU = 6  # friction coefficient [-]
 EP_VREG = 7  # friction regularisation speed [m/s]
 EP_LAMBDA_STATIC = 8  # lambda0(V) * xi_lambda_SV (velocity factor applied at first contact)
 EP_ETA_STATIC = 9  # eta0(V) * xi_eta_SV
-CAR_END_NPARAM = 10
+EP_ZONE = 10  # crush-zone length of the pair (the two ends' zones added) [m]
+EP_KSURV = 11  # stiffness of the pair's survival structures in series beyond the zone [N/m]
+EP_ETA_MAX = 12  # largest steady coefficient eta allowed (1: no steady force above the peak)
+EP_DAMP = 13  # contact damping 2 zeta sqrt(m_red) [sqrt(kg)]: c = EP_DAMP sqrt(K_el) [N s/m]
+CAR_END_NPARAM = 14
 
 ES_STARTED = 0  # 1 after first contact
 ES_LAMBDA = 1  # lambda evaluated at first contact with the approach speed then
@@ -714,24 +789,32 @@ CAR_END_NOUT = 7
 
 
 @njit(cache=True)
-def _car_end_envelope(k, ppk, eta, ltr, x):
+def _car_end_envelope(k, ppk, eta, ltr, zone, ks, x):
     """Eq. 10 (car-end contact) loading path: (P [N], work [J]) for crush x >= 0.
 
     Elastic K x up to x_t1 = P_pk / K; transition (cubic Hermite with zero end slopes) from P_pk
-    to eta P_pk over ltr; steady eta P_pk.
+    to eta P_pk over ltr; steady eta P_pk. Past the crush zone (x > zone) the survival structures
+    behind it take the load: the force rises from the crush zone's with the slope ks.
     """
     if x <= 0.0:
         return 0.0, 0.0
     xt1 = ppk / k
+    ws = 0.0
+    fs = 0.0
+    if x > zone:
+        d = x - zone
+        fs = ks * d
+        ws = 0.5 * ks * d * d
     if x <= xt1:
-        return k * x, 0.5 * k * x * x
+        return k * x + fs, 0.5 * k * x * x + ws
     w = 0.5 * ppk * xt1
     dp = (1.0 - eta) * ppk
     if x <= xt1 + ltr:
         sv = (x - xt1) / ltr
-        return ppk - dp * sv * sv * (3.0 - 2.0 * sv), w + ltr * (ppk * sv - dp * (sv**3 - 0.5 * sv**4))
+        return (ppk - dp * sv * sv * (3.0 - 2.0 * sv) + fs,
+                w + ltr * (ppk * sv - dp * (sv**3 - 0.5 * sv**4)) + ws)
     w += ltr * (ppk - 0.5 * dp)
-    return eta * ppk, w + eta * ppk * (x - xt1 - ltr)
+    return eta * ppk + fs, w + eta * ppk * (x - xt1 - ltr) + ws
 
 
 @njit(cache=True)
@@ -749,9 +832,15 @@ def car_end_contact(p, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scrat
     offsets weaken the contact and place the force at the overlap centroid (moments follow).
     lambda and eta get their velocity factor once, at first contact (x > 0), from xdot then:
     the fits are per impact, not per instant. P_max scales with the overlap area over the
-    aligned overlap. Plastic: below x_max, unloading and reloading with K_el from the envelope,
-    keeping the permanent crush. Friction: Coulomb mu P against the sliding, regularised as
-    v / sqrt(|v|^2 + v_reg^2).
+    aligned overlap. eta is at most EP_ETA_MAX (the fits extrapolated outside their range can
+    give a steady force above the peak; the cap keeps the crush zone's plateau at or below P_max
+    unless the config allows more). Past the crush zone (EP_ZONE) the survival structures
+    stiffen the envelope (:func:`_car_end_envelope`). Plastic: below x_max, unloading and
+    reloading with K_el from the envelope, keeping the permanent crush, with a contact damper
+    c xdot (c = EP_DAMP sqrt(K_el) = 2 zeta sqrt(K_el m_red)) on that elastic branch only, the
+    force kept between 0 and the envelope's at x_max (no tension, no step at reloading onto the
+    envelope): the elastic contact no longer rings. Friction: Coulomb mu P against the sliding,
+    regularised as v / sqrt(|v|^2 + v_reg^2).
     """
     translate_into(poly_b, nb, dy, dz, scratch[2])
     m = clip_convex(poly_a, na, scratch[2], nb, scratch[0], scratch[1])
@@ -778,7 +867,7 @@ def car_end_contact(p, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scrat
         s[ES_STARTED] = 1.0
         s[ES_VIMPACT] = xdot
         s[ES_LAMBDA] = p[EP_LAMBDA_STATIC] * xi_lambda_velocity(r)  # Eq. 20
-        s[ES_ETA] = p[EP_ETA_STATIC] * xi_eta_velocity(r)  # Eq. 20
+        s[ES_ETA] = min(p[EP_ETA_STATIC] * xi_eta_velocity(r), p[EP_ETA_MAX])  # Eq. 20, capped
     nu = p[EP_NU]
     k = s[ES_LAMBDA] * p[EP_GAMMA] * math.pi * p[EP_E] / (2.0 * (1.0 - nu * nu)) * area / tau  # Eq. 10
     ppk = p[EP_PMAX] * area / p[EP_AREF]
@@ -786,10 +875,10 @@ def car_end_contact(p, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scrat
     s[ES_PPEAK] = ppk
     if x > s[ES_XMAX]:
         s[ES_XMAX] = x
-        pn, _ = _car_end_envelope(k, ppk, s[ES_ETA], p[EP_LTR], x)
+        pn, _ = _car_end_envelope(k, ppk, s[ES_ETA], p[EP_LTR], p[EP_ZONE], p[EP_KSURV], x)
     else:
-        pm, _ = _car_end_envelope(k, ppk, s[ES_ETA], p[EP_LTR], s[ES_XMAX])
-        pn = max(0.0, pm - k * (s[ES_XMAX] - x))
+        pm, _ = _car_end_envelope(k, ppk, s[ES_ETA], p[EP_LTR], p[EP_ZONE], p[EP_KSURV], s[ES_XMAX])
+        pn = min(max(0.0, pm - k * (s[ES_XMAX] - x) + p[EP_DAMP] * math.sqrt(k) * xdot), pm)
     out[EO_P] = pn
     vt2 = vy * vy + vz * vz
     if pn > 0.0 and vt2 > 0.0:
@@ -801,10 +890,12 @@ def car_end_contact(p, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scrat
 @njit(cache=True)
 def car_end_energy(p, s, x):
     """(absorbed [J], stored [J]) of the car-end crush at crush x, with the stiffness and peak of
-    the last call (exact while the overlap does not change). Friction work is not included."""
+    the last call (exact while the overlap does not change): stored is the elastic branch's
+    spring energy. Friction work and the contact damper's are not included (the time loop books
+    the work done on the ends, so the damper's lands in what they absorbed)."""
     if s[ES_STARTED] < 0.5 or s[ES_K] <= 0.0:
         return 0.0, 0.0
     k = s[ES_K]
-    pm, w = _car_end_envelope(k, s[ES_PPEAK], s[ES_ETA], p[EP_LTR], s[ES_XMAX])
+    pm, w = _car_end_envelope(k, s[ES_PPEAK], s[ES_ETA], p[EP_LTR], p[EP_ZONE], p[EP_KSURV], s[ES_XMAX])
     pn = max(0.0, pm - k * (s[ES_XMAX] - x))
     return w - 0.5 * pm * pm / k, 0.5 * pn * pn / k

@@ -112,7 +112,8 @@ N_OUT = 20
 
 # ---- settings vector (Packed.sim) --------------------------------------------------------------
 S_DT, S_PSI, S_PHI, S_METHOD, S_N_STEPS, S_OUT_EVERY = 0, 1, 2, 3, 4, 5
-S_EARLY_STOP, S_QUIET_TIME, S_KE0, S_ACC_WINDOW, S_FLANGE = 6, 7, 8, 9, 10
+S_EARLY_STOP, S_QUIET_TIME, S_KE0, S_ACC_WINDOW = 6, 7, 8, 9
+S_FLANGE = 10  #: derailment limit: wheel lift [m] above which the run fails (verdicts.derailment_lift_fraction x flange height)
 S_SKIP = 11  #: profiling only (benchmarks): bit mask of force parts left out, see SKIP_*
 S_RIGID_TRACK = 12  #: 1: rigid track (fidelity "fast"): rails fixed, no track forces
 S_KE_CAP = 13  #: kinetic energy no run can reach [J] (see simulation.DIVERGED_ENERGY): above it, diverged
@@ -125,7 +126,7 @@ ST_COLLISION_OVER = 1  #: stopped early: nothing absorbed for the quiet time
 ST_NONFINITE = 2  #: a state or force became NaN or infinite, or the kinetic energy grew past any reachable value
 ST_RUNAWAY = 3  #: a body left the range where the small-rotation model holds
 ST_OFF_TRACK = 4  #: a wheelset left its car's track section
-ST_DERAILED = 5  #: a wheel lifted above its flange height moved laterally off the contact table
+ST_DERAILED = 5  #: a wheel lifted above the derailment limit (S_FLANGE: a fraction of its flange height)
 STATUS_NAMES = ("end_time", "collision_over", "diverged", "runaway", "off_track", "derailed")
 
 # ---- history channels ------------------------------------------------------------------------------
@@ -179,7 +180,15 @@ I_ILABS = I_ILE + 1  # interlock energy lost at release / disengagement [J]
 I_EX = I_ILABS + 1  # car-end crush: crush-zone deformation of the pair [m]
 I_SWE = I_EX + 1  # elastic energy of the coupler bar's centring springs and swing stops [J]
 I_BSIDE = I_SWE + 1  # side a buckled coupler turned to (+1 / -1; 0 until it buckles)
-I_N = I_BSIDE + 1
+# override indicators (docs/model-notes.md "Verdicts"): the vertical offset of the two ends at the
+# interface's first load (heading: couplers, anti-climbers or ends pressing; intermediate: the
+# ends in contact), the largest change of it while loaded, and the largest vertical offset of the
+# anti-climber faces while they stand at or past their contact distance
+I_LOADED = I_BSIDE + 1  # 1 once the interface has been loaded
+I_DZ0 = I_LOADED + 1  # end offset (b relative to a, global z) at the first load [m]
+I_OVM = I_DZ0 + 1  # largest |offset - I_DZ0| while loaded [m]
+I_ACDZ = I_OVM + 1  # largest |anti-climber face offset| while the faces are at contact distance [m]
+I_N = I_ACDZ + 1
 
 # ---- per-step diagnostics (forces() output) --------------------------------------------------------------
 #: powers [W]: dampers, wheel-rail creep, car-end friction; potentials [J]: track, Hertz,

@@ -462,6 +462,8 @@ def interface_forces(heading, u_ref, if_cars, if_kind, if_r, if_p0, if_rest, cpl
             st[I_ILE] = dv.anti_climber_interlock_energy(acp, sac, dz)
             ifout[k, CI_AX] = appr
             ifout[k, CI_IF] = fi
+            if appr >= acp[dv.AP_DG]:  # faces at contact distance: what is left of their overlap
+                st[I_ACDZ] = max(st[I_ACDZ], abs(dz))
         # the crush zone is pushed by the end planes or through the solid anti-climbers,
         # whichever goes further
         crush = max(approach, stack)
@@ -495,6 +497,17 @@ def interface_forces(heading, u_ref, if_cars, if_kind, if_r, if_p0, if_rest, cpl
                 diag[D_PFRIC] += pfr
                 diag[D_PEND] += -pw - pfr
         ifout[k, CI_EF] = max(pn, fa) if if_kind[k] == IF_KIND_HEADING else pn
+        # override indicators: the ends' vertical motion relative to each other while they press
+        # on each other, from the offset at the first load
+        if if_kind[k] == IF_KIND_HEADING:
+            loaded = fc > 0.0 or fa > 0.0 or pn > 0.0
+        else:
+            loaded = pn > 0.0
+        if loaded:
+            if st[I_LOADED] < 0.5:
+                st[I_LOADED] = 1.0
+                st[I_DZ0] = dzo
+            st[I_OVM] = max(st[I_OVM], abs(dzo - st[I_DZ0]))
         if if_kind[k] == IF_KIND_HEADING:
             if fa != 0.0 or fi != 0.0:
                 diag[D_PAC] -= _apply(f, v, b, hb, if_r[k, PT_ANTI_CLIMBER, 1, 0], if_r[k, PT_ANTI_CLIMBER, 1, 1], if_r[k, PT_ANTI_CLIMBER, 1, 2],
@@ -744,10 +757,9 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
                         if abs(x[c, i] - ur[i]) > RUNAWAY_ROTATION:
                             status = ST_RUNAWAY
                 if lift[c] > flange:
-                    # lifted over the flange: derailed once it also leaves the tabulated lateral range
-                    for j in range(N_WHEELSETS):
-                        if abs(x[c, WS_Y + j]) > -p.wr_grid[p.ws_table[c, j], G_Y0]:
-                            status = ST_DERAILED
+                    # a wheel above the derailment limit has left the rail (EN 15227: each bogie
+                    # keeps a wheelset on the track), whether or not it has moved sideways yet
+                    status = ST_DERAILED
         failed = status != ST_END_TIME
         if failed or done % every == 0 or done == n_steps:
             if not row_due:

@@ -25,6 +25,7 @@ __all__ = [
     "section_ratio",
     "CarEndInterface",
     "car_end_interface",
+    "contact_damping",
     "new_car_end_state",
     "new_car_end_scratch",
 ]
@@ -167,7 +168,20 @@ def car_end_interface(car_ends, kind: str) -> CarEndInterface:
     p[_core.EP_VREG] = car_ends.friction_regularisation_speed
     p[_core.EP_LAMBDA_STATIC] = _core.lambda_volume(z.volume_ratio) * _core.xi_lambda_section(used)
     p[_core.EP_ETA_STATIC] = _core.eta_volume(z.volume_ratio) * _core.xi_eta_section(used)
+    # two equal ends in series: their zones add up, their survival structures halve the stiffness
+    p[_core.EP_ZONE] = 2.0 * z.length
+    p[_core.EP_KSURV] = 0.5 * z.survival_stiffness
+    p[_core.EP_ETA_MAX] = car_ends.steady_ratio_max
+    # EP_DAMP needs the two carbodies' masses: pack() sets it per interface (contact_damping)
     return CarEndInterface(p, sec, float(used), float(raw))
+
+
+def contact_damping(damping_ratio: float, mass_a: float, mass_b: float) -> float:
+    """EP_DAMP of the contact between two carbodies of masses mass_a, mass_b [kg]: 2 zeta sqrt(m_red)
+    [sqrt(kg)], so that c = EP_DAMP sqrt(K_el) is zeta times the critical damping of the two
+    bodies on the contact's elastic stiffness."""
+    m_red = mass_a * mass_b / (mass_a + mass_b)
+    return 2.0 * float(damping_ratio) * float(np.sqrt(m_red))
 
 
 def new_car_end_state() -> np.ndarray:

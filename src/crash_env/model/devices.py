@@ -47,6 +47,13 @@ def coupler_params(coupler) -> np.ndarray:
     p[_core.CP_RP] = sw.pivot_radius
     p[_core.CP_BSIDE] = {"misalignment": 0.0, "left": 1.0, "right": -1.0}[coupler.instability.buckling_side]
     p[_core.CP_BIMP] = 1.0  # pack() draws the seeded side per coupler
+    car = coupler.carrier
+    if car is not None:
+        p[_core.CP_CARD] = car.distance
+        p[_core.CP_CARG] = car.clearance
+        p[_core.CP_CARK] = car.stiffness
+        p[_core.CP_CARF] = car.strength
+        p[_core.CP_CARMU] = car.friction
     _core.coupler_derive(p)
     return p
 

@@ -590,6 +590,9 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
         if_rest[k, 2] = float(p_now[k, 2, 1, 0] - p_now[k, 2, 0, 0])
         if_rest[k, 3] = sec_cz  # height of the end points: the car-end force acts at the overlap's centroid
         ce_par[k] = ce.params
+        ce_par[k, _dev.EP_DAMP] = _ends.contact_damping(
+            config.car_ends.contact_damping_ratio, *(config.car_types[cars[ci].car_type].carbody.mass
+                                                     for ci in (itf.car_a, itf.car_b)))
     return _InterfacePart(if_cars, if_kind, if_r, if_p0, if_rest, cpl_par, ac_par, ce_par, ce_poly, ce_nv,
                           cab_if, mid_if, heading_cpl, mid_cpl)
 
@@ -661,7 +664,7 @@ def _pack_settings(config: Config, fx: _FixedPart, stop_rows, itf: _InterfacePar
     sim[_L.S_QUIET_TIME] = integ.quiet_time
     sim[_L.S_KE0] = ke0
     sim[_L.S_ACC_WINDOW] = max(1, int(round(config.tcss.acceleration_window / dt)))
-    sim[_L.S_FLANGE] = float(flange)
+    sim[_L.S_FLANGE] = float(flange) * config.verdicts.derailment_lift_fraction
     sim[_L.S_RIGID_TRACK] = 1.0 if rigid else 0.0
     # a margin over the initial kinetic energy plus all that gravity can release before a falling
     # body trips the runaway check (the x DOFs carry every body's mass)
@@ -835,7 +838,9 @@ def _step_elements(config, vehicle_keys, vms, omega_track, tables, table_keys, w
         _dev.car_end_contact(cep, pp, nv, pp, nv, 0.0, 0.0, 1e-4, config.scenario.impact_speed, 0.0, 0.0, s,
                              np.zeros((3, 2 * _MAX_POLY, 2)), eo)
         if s[_dev.ES_K] > 0:
-            add(f"{name} car end, elastic stiffness", math.sqrt(2 * s[_dev.ES_K] / m_cb))
+            w_ce = math.sqrt(2 * s[_dev.ES_K] / m_cb)  # two equal carbodies on K_el
+            add(f"{name} car end, elastic stiffness", w_ce,
+                2.0 * config.car_ends.contact_damping_ratio * w_ce)
         add(f"{name} car-end friction (mu P_max / v_reg)", 0.0,
             2 * cep[_dev.EP_MU] * cep[_dev.EP_PMAX] / cep[_dev.EP_VREG] / m_cb, "car_ends.friction_regularisation_speed")
     return out

@@ -39,7 +39,7 @@ def device_paths(config) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     s = md.new_anti_climber_state()
     du = ac.steady_force / ac.contact_stiffness
     x = _path([0.0, du + 0.5 * ac.stroke, 0.5 * du, du + 0.8 * ac.stroke, 0.5 * ac.stroke, du + ac.stroke + 0.02])
-    out["anti-climber"] = (x, np.array([cd.anti_climber_force(p, s, xi) for xi in x]))
+    out["anti-climber"] = (x, np.array([cd.anti_climber_force(p, s, xi, 1.0) for xi in x]))
     st = dp.stops
     x = _path([-3 * st.secondary_lateral_clearance, 3 * st.secondary_lateral_clearance])
     out["secondary lateral stop"] = (
