@@ -65,6 +65,25 @@ def test_energy_balance_error_shrinks_with_the_step(paper_path):
     assert abs(half.energy["balance_error"]) < 0.5 * abs(full.energy["balance_error"])
 
 
+@pytest.mark.parametrize("overload", ["instability", "shear"])
+def test_longitudinal_only_energy_balance_closes_like_the_full_model(paper_path, overload):
+    """integration.longitudinal_only holds every other DOF, the track's included: its balance
+    closes to 0.1 % of the initial kinetic energy, the full model's level (0.04 %). It was 0.45 %
+    in both modes, a step-independent drift of the Hertz energy alone: the held elastic rail stayed
+    bent under the wheels' start positions and the wheels, rolling out of that bowl, were pressed
+    into it ever harder, work no force did. Held vertically on a rigid rail, the wheel loads and
+    the Hertz energy stay the static ones."""
+    r = simulate(paper_path, {"integration.longitudinal_only": True,
+                              "devices.intermediate_coupler.overload": overload})
+    assert r.ok, r.message
+    # the mode was reached: the A1-A2 couplers buckle or shear
+    ov = dict(zip(r.interfaces, r.coupler_overload))
+    assert ov["moving A1-A2"] == {"instability": "buckled", "shear": "sheared"}[overload], ov
+    assert abs(r.energy["balance_error"]) <= 1e-3
+    hertz = r.history["energy/hertz"]
+    assert np.max(np.abs(hertz - hertz[0])) <= 1e-9 * r.energy["initial_kinetic"]
+
+
 def test_momentum_conserved_with_internal_forces_only():
     """Wheel-rail longitudinal creep off: only internal forces act along x, so the two trains'
     momentum is conserved (0.5 % asked; Zhai's update is linear in the forces, so it is exact to

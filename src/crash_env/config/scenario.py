@@ -54,7 +54,8 @@ class Integration(Section):
     early_stop: bool = field("", "end the run once the collision is over (no energy absorbed and no wheel lifting further for quiet_time)", default=True)
     quiet_time: Positive = field("s", "time without further energy absorption or wheel lift that ends the collision", default=0.1)
     longitudinal_only: bool = field(
-        "", "freeze every DOF but the longitudinal ones at their static values (reference checks)", default=False
+        "", "freeze every DOF but the longitudinal ones at their static values, on a rigid track (reference checks)",
+        default=False
     )
 
     @model_validator(mode="after")

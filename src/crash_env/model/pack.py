@@ -249,9 +249,13 @@ def _fixed_key(config: Config) -> tuple:
 def _pack_fixed(config: Config) -> _FixedPart:
     layout = train_layout(config)
     tm = layout.track
-    rigid = config.integration.fidelity == "fast"
+    rigid = config.integration.fidelity == "fast" or config.integration.longitudinal_only
     # fidelity "fast": the track is rigid, so its DOFs are left out of the state (no rail modes,
-    # no sleepers): the loop then integrates the 38 vehicle DOFs per car only
+    # no sleepers): the loop then integrates the 38 vehicle DOFs per car only. longitudinal_only
+    # too: it holds the track, and a held elastic rail stays bent under the wheels' start
+    # positions, so a wheel rolling out of that bowl would be pressed ever harder into the rail
+    # (the Hertz energy rose by 0.45 % of the initial kinetic energy over the paper run, work
+    # that no force does); on a rigid rail the wheel loads stay the static ones
     nk, nsl = (0, 0) if rigid else (tm.n_modes, tm.n_sleepers)
     cars = layout.cars
     contact = _pack_contact(config, cars)
@@ -616,7 +620,7 @@ def _pack_settings(config: Config, fx: _FixedPart, stop_rows, itf: _InterfacePar
                               stop_G, (("cab", cab_if.params, cab_if.section),
                                        ("intermediate", mid_if.params, mid_if.section)))
     regularisation = {}
-    if rigid:
+    if integ.fidelity == "fast":
         # fidelity "fast" takes its own step: a fraction of the stable step of the stiffest
         # elastic element present, made a whole divisor of the 30 ms acceleration window; the
         # regularised dissipative laws (creep over v_min, car-end friction over v_reg) then get the
