@@ -42,12 +42,20 @@ car_types:
 bogie_types:
   power:
     frame: {mass: 3671.0, roll_inertia: 2895.0, pitch_inertia: 1838.0, yaw_inertia: 4582.0}  # [paper T.A2]
-    wheelset: {mass: 2177.0, roll_inertia: 1581.0, yaw_inertia: 1607.0}                     # [paper T.A2]
+    wheelset: {mass: 2177.0, roll_inertia: 1581.0, yaw_inertia: 1607.0,                     # [paper T.A2]
+               spin_inertia: 150.0}   # [assumption] the paper gives none (its Eq. 2 leaves the spin out); the
+                                #   trailer's wheels and discs (below) plus a gear wheel and the traction motor's
+                                #   rotor, which turns with the wheelset at the gear ratio squared (range 110-250:
+                                #   no motor to a ~10 kg m^2 rotor at ratio ~2.8). Adds I / r0^2 = 709 kg to x
     half_wheelbase: 1.25        # [assumption] 2.5 m wheelbase (CRH3/CR400 bogies)
     wheel_radius: 0.46          # [assumption] 920 mm new wheel diameter
   trailer:
     frame: {mass: 2724.0, roll_inertia: 2148.0, pitch_inertia: 1364.0, yaw_inertia: 3399.0}  # [paper T.A2]
-    wheelset: {mass: 1642.0, roll_inertia: 1192.0, yaw_inertia: 1212.0}                     # [paper T.A2]
+    wheelset: {mass: 1642.0, roll_inertia: 1192.0, yaw_inertia: 1212.0,                     # [paper T.A2]
+               spin_inertia: 110.0}   # [assumption] the paper gives none: two wheels ~75 kg m^2 plus axle-mounted
+                                #   brake discs ~30 (range 70-130: Huo & Dai, Shock Vib. 2019, 2015465, Table 1
+                                #   give I_wy = 84 kg m^2 for a 2200 kg CRH-type wheelset of r0 0.43 m, 72 scaled
+                                #   by m r0^2 to this one; heavier discs more). Adds I / r0^2 = 520 kg to x
     half_wheelbase: 1.25        # [assumption] as power bogie
     wheel_radius: 0.46          # [assumption] as power bogie
 

@@ -105,7 +105,11 @@ class History:
     goes further; negative while apart),
     end_dz (vertical offset of end b relative to end a: at the heading interface, standing cab
     end minus moving cab end, global z), interlock_force), ``"energy/<term>"`` [J] and
-    ``"momentum/x"`` (all bodies, global x) [kg m/s].
+    ``"momentum/x"`` [kg m/s]: the generalised longitudinal momentum, the sum of mass x velocity
+    over every body's x DOF (global x), a wheelset with its rolling mass m + I_wy / r0^2, so its
+    spin's angular momentum over r0 is included. The rails' rolling reaction only moves momentum
+    between a wheelset's translation and its spin, so this sum is conserved when no creep acts
+    along x (``wheel_rail.longitudinal_creep: false``); the bodies' linear momentum alone is not.
 
     The series are rows of one contiguous copy of the run's output table, made on first access
     (a design search that reads only the scores never pays for it). Until then a result of

@@ -78,6 +78,18 @@ def test_zero_stroke_is_refused():
         "devices.heading_coupler.collapse_tube.stroke = 0: must be > 0.0 [m]"]
 
 
+def test_wheelset_spin_inertia_is_required_and_not_negative(tmp_path, paper_path):
+    assert _problems({"bogie_types.power.wheelset.spin_inertia": -150.0}) == [
+        "bogie_types.power.wheelset.spin_inertia = -150.0: must be >= 0.0 [kg m^2]"]
+    raw = yaml.safe_load(paper_path.read_text())
+    raw["bogie_types"]["trailer"]["wheelset"].pop("spin_inertia")
+    bad = tmp_path / "no_spin.yaml"
+    bad.write_text(yaml.safe_dump(raw))
+    assert _problems(None, bad) == ["bogie_types.trailer.wheelset.spin_inertia: missing key (required [kg m^2])"]
+    # 0 is allowed: the spin left out, as in the paper's Eq. 2
+    crash_env.load_config(paper_path, {"bogie_types.trailer.wheelset.spin_inertia": 0.0})
+
+
 def test_wrong_type_is_refused_not_coerced():
     assert _problems({"car_types.cab_car.carbody.mass": "35542"}) == [
         "car_types.cab_car.carbody.mass = '35542': wrong type: input should be a valid number [kg]"]

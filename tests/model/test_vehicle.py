@@ -47,14 +47,16 @@ def test_mass_matrix_is_eq2_with_table_a2(cab, paper_config):
     assert np.count_nonzero(cab.M - np.diag(m)) == 0
     ct = paper_config.car_types["cab_car"]
     tr = paper_config.bogie_types["trailer"]
-    # Table A2, cab car (A1) on trailer bogies as configured
+    # Table A2, cab car (A1) on trailer bogies as configured; the rolling wheelsets' x entries
+    # carry their spin, I_wy / r0^2 (paper.yaml: 110 kg m^2, r0 = 0.46 m)
     expect = ([35542.0, 2724.0, 2724.0] + [1642.0] * 4          # z
               + [1.68e6, 1364.0, 1364.0]                          # pitch
-              + [35542.0, 2724.0, 2724.0] + [1642.0] * 4          # x
+              + [35542.0, 2724.0, 2724.0] + [1642.0 + 110.0 / 0.46**2] * 4   # x
               + [35542.0, 2724.0, 2724.0] + [1642.0] * 4          # y
               + [82867.0, 2148.0, 2148.0] + [1192.0] * 4          # roll
               + [1.69e6, 3399.0, 3399.0] + [1212.0] * 4)          # yaw
     assert ct.carbody.mass == 35542.0 and tr.frame.mass == 2724.0
+    assert (tr.wheelset.spin_inertia, tr.wheel_radius) == (110.0, 0.46)
     np.testing.assert_array_equal(m, expect)
 
 
@@ -66,6 +68,8 @@ def test_every_car_of_the_config_assembles(paper_config):
         assert vm.K.shape == vm.C.shape == vm.M.shape == (38, 38)
     power = crash_env.vehicle_matrices(paper_config, "intermediate_car")
     assert power.M[power.index("z_w1"), power.index("z_w1")] == 2177.0  # power wheelset, Table A2
+    # its x entry with its own spin inertia and radius (paper.yaml: 150 kg m^2, 0.46 m)
+    assert power.M[power.index("x_w4"), power.index("x_w4")] == pytest.approx(2177.0 + 150.0 / 0.46**2, rel=1e-15)
     with pytest.raises(IndexError, match="index 0..7"):
         crash_env.vehicle_matrices(paper_config, 8)
     with pytest.raises(KeyError, match="did you mean 'cab_car'"):

@@ -43,12 +43,41 @@ def test_paper_energy_balance_closes_within_one_percent(paper_result):
     1 % of the initial kinetic energy over the whole run (issue 5 check)."""
     r = paper_result
     assert r.ok, r.message
-    assert r.energy["initial_kinetic"] == pytest.approx(0.5 * 13.333333333333334**2 * 2 * (35542 + 2 * 2724 + 4 * 1642
-                                                        + 33937 + 2 * 3671 + 4 * 2177), rel=1e-9)
+    # Table A2 masses, the rolling wheelsets with their spin inertia over r0^2 (paper.yaml: 110
+    # and 150 kg m^2 on 0.46 m wheels): two cab cars on trailer bogies, two intermediate on power
+    trailer_ws, power_ws = 1642 + 110.0 / 0.46**2, 2177 + 150.0 / 0.46**2
+    assert r.energy["initial_kinetic"] == pytest.approx(0.5 * 13.333333333333334**2 * 2 * (35542 + 2 * 2724 + 4 * trailer_ws
+                                                        + 33937 + 2 * 3671 + 4 * power_ws), rel=1e-9)
     assert abs(r.energy["balance_error"]) < 0.01
     # the collision really exercised the devices: tubes, anti-climbers and car ends all absorbed
     for key in ("absorbed_couplers", "absorbed_anti_climbers", "absorbed_car_ends"):
         assert r.energy[key] > 0.01 * r.energy["initial_kinetic"], key
+
+
+def test_coasting_car_carries_the_kinetic_energy_of_its_spinning_wheelsets():
+    """One cab car per trainset, 5 m apart, coasting on level track for 0.2 s (nothing meets): its
+    kinetic energy is 1/2 (m + 4 I_wy / r0^2) v^2, the wheelsets rolling at v / r0 (Table A2
+    masses, I_wy = 110 kg m^2 and r0 = 0.46 m from paper.yaml), at the start and, coasting, at
+    the end; the generalised momentum is (m + 4 I_wy / r0^2) v. Without the spin the energy would
+    be 4.2 % lower."""
+    one = [{"name": "A1", "type": "cab_car"}]
+    ov = {"trainsets.moving.cars": one, "trainsets.standing.cars": one, "scenario.initial_gap": 5.0,
+          "scenario.end_time": 0.2}
+    cfg = crash_env.load_config(SMALL, ov)
+    ws = cfg.bogie_types["trailer"].wheelset
+    assert (ws.mass, ws.spin_inertia, cfg.bogie_types["trailer"].wheel_radius) == (1642.0, 110.0, 0.46)
+    v = 13.333333333333334
+    m_eff = 35542.0 + 2 * 2724.0 + 4 * (1642.0 + 110.0 / 0.46**2)
+    r = simulate(SMALL, ov)
+    assert r.status == "end_time" and r.end_time == pytest.approx(0.2)
+    h = r.history
+    assert np.max(np.abs(h["heading/coupler_force"])) == 0.0  # the cars never met
+    assert r.energy["initial_kinetic"] == pytest.approx(0.5 * m_eff * v * v, rel=1e-12)
+    ke = h["energy/kinetic"]
+    assert ke[0] == pytest.approx(0.5 * m_eff * v * v, rel=1e-12)
+    assert ke[-1] == pytest.approx(0.5 * m_eff * v * v, rel=1e-6)  # coasting: free rolling keeps the speed
+    assert h["moving A1/vx"][-1] == pytest.approx(v, rel=1e-6)
+    assert h["momentum/x"][0] == pytest.approx(m_eff * v, rel=1e-12)
 
 
 def test_energy_balance_error_shrinks_with_the_step(paper_path):
@@ -86,11 +115,14 @@ def test_longitudinal_only_energy_balance_closes_like_the_full_model(paper_path,
 
 def test_momentum_conserved_with_internal_forces_only():
     """Wheel-rail longitudinal creep off: only internal forces act along x, so the two trains'
-    momentum is conserved (0.5 % asked; Zhai's update is linear in the forces, so it is exact to
-    round-off when they come in equal and opposite pairs)."""
+    generalised longitudinal momentum (the wheelsets' spin angular momentum over r0 included: the
+    rail's rolling reaction moves momentum between a wheelset's translation and its spin) is
+    conserved (0.5 % asked; Zhai's update is linear in the forces, so it is exact to round-off
+    when they come in equal and opposite pairs)."""
     r = simulate(SMALL, {"wheel_rail.longitudinal_creep": False})
     p = r.history["momentum/x"]
-    assert p[0] > 0
+    # the moving unit: two cab cars, Table A2 masses, wheelsets with I_wy / r0^2 = 110 / 0.46^2
+    assert p[0] == pytest.approx(13.333333333333334 * 2 * (35542 + 2 * 2724 + 4 * (1642 + 110.0 / 0.46**2)), rel=1e-12)
     assert np.max(np.abs(p - p[0])) / p[0] < 1e-9
     # with creep, free-rolling wheelsets pass little longitudinal force to the rails, but a yawed
     # trainset's wheels touch the rails ahead of or behind their axles, and the rails then take

@@ -42,11 +42,17 @@ class RigidBody(Section):
 
 
 class Wheelset(Section):
-    """A wheelset has no pitch (spin) degree of freedom in the 38-DOF model (Eq. 3)."""
+    """A wheelset has no pitch (spin) degree of freedom of its own in the 38-DOF model (Eq. 3): it
+    rolls, its spin slaved to its forward speed (Omega = v / r0, the bogie type's wheel_radius), so
+    its spin inertia adds I_wy / r0^2 to its longitudinal inertia (docs/model-notes.md, "Wheelset
+    spin inertia")."""
 
     mass: Positive = field("kg", "mass")
     roll_inertia: Positive = field("kg m^2", "moment of inertia about x (I_wx)")
     yaw_inertia: Positive = field("kg m^2", "moment of inertia about z (I_wz)")
+    spin_inertia: NonNegative = field(
+        "kg m^2", "moment of inertia about the axle (I_wy), of everything that turns with the wheels (rolling: adds "
+        "I_wy / r0^2 to the longitudinal inertia; 0 leaves the spin out, as the paper's Eq. 2 does)")
 
 
 class BogieType(Section):

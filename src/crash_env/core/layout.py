@@ -154,7 +154,8 @@ CH_E = 12
 ENERGY_CHANNELS = ("kinetic", "vehicle_potential", "track_potential", "hertz", "stops", "stored",
                    "absorbed_couplers", "absorbed_anti_climbers", "absorbed_car_ends",
                    "dissipated_dampers", "dissipated_creep", "dissipated_friction")  #: names of E_* [J]
-#: after the energies: longitudinal momentum of all bodies (global x) [kg m/s]
+#: after the energies: generalised longitudinal momentum of all bodies (global x; wheelsets with
+#: their rolling mass m + I_wy / r0^2, their spin included) [kg m/s]
 CH_MOMENTUM = 1
 assert len(CAR_CHANNELS) == CH_CAR and len(IF_CHANNELS) == CH_IF and len(ENERGY_CHANNELS) == CH_E
 

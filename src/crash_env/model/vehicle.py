@@ -7,7 +7,8 @@ one element per physical spring or damper between attachment points on the bodie
 ``r`` (relative to the body's CG) is ``u + theta x r``.
 
 Frames: x forward along the car, y to the left, z up; roll (alpha) about x, pitch (beta) about
-y, yaw (gamma) about z. Wheelsets have no pitch (spin) DOF.
+y, yaw (gamma) about z. Wheelsets have no pitch (spin) DOF: they roll, their spin slaved to their
+speed, and their spin inertia is in their longitudinal mass entries (:func:`_mass_diagonal`).
 
 DOF order (Eq. 3, 38 entries, 0-based index in brackets):
     z    [0-6]   cb, bg1, bg2, w1, w2, w3, w4
@@ -185,10 +186,17 @@ def _elements(config: Config, car_type: str, geo: CarGeometry) -> list[Element]:
 
 
 def _mass_diagonal(config: Config, car_type: str) -> np.ndarray:
-    """Eq. 2 in the DOF order of Eq. 3."""
+    """Eq. 2 in the DOF order of Eq. 3, with the wheelsets' spin in their longitudinal entries.
+
+    A wheelset rolls (its spin slaved to its speed, Omega = x' / r0; docs/model.md 4, "Rolling"),
+    so its kinetic energy is (m + I_wy / r0^2) x'^2 / 2 and its longitudinal equation
+    (m + I_wy / r0^2) x'' = F_x + M_axle / r0: the x entry carries that effective mass, r0 the
+    bogie type's wheel_radius."""
     ct = config.car_types[car_type]
-    frames = (config.bogie_types[ct.front_bogie].frame, config.bogie_types[ct.rear_bogie].frame)
-    wsets = [config.bogie_types[ct.front_bogie].wheelset] * 2 + [config.bogie_types[ct.rear_bogie].wheelset] * 2
+    bogies = (config.bogie_types[ct.front_bogie], config.bogie_types[ct.rear_bogie])
+    frames = (bogies[0].frame, bogies[1].frame)
+    wsets = [bogies[0].wheelset] * 2 + [bogies[1].wheelset] * 2
+    radii = [bogies[0].wheel_radius] * 2 + [bogies[1].wheel_radius] * 2
     cb = ct.carbody
     m = np.zeros(N_DOF)
 
@@ -211,6 +219,7 @@ def _mass_diagonal(config: Config, car_type: str) -> np.ndarray:
     for j, w in enumerate(wsets):
         put(f"w{j + 1}", "roll", w.roll_inertia)
         put(f"w{j + 1}", "yaw", w.yaw_inertia)
+        put(f"w{j + 1}", "x", w.mass + w.spin_inertia / radii[j] ** 2)
     assert np.all(m > 0)
     return m
 
