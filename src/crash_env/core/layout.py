@@ -115,7 +115,7 @@ S_DT, S_PSI, S_PHI, S_METHOD, S_N_STEPS, S_OUT_EVERY = 0, 1, 2, 3, 4, 5
 S_EARLY_STOP, S_QUIET_TIME, S_KE0, S_ACC_WINDOW = 6, 7, 8, 9
 S_FLANGE = 10  #: derailment limit: wheel lift [m] above which the run fails (verdicts.derailment_lift_fraction x flange height)
 S_SKIP = 11  #: profiling only (benchmarks): bit mask of force parts left out, see SKIP_*
-S_RIGID_TRACK = 12  #: 1: rigid track (fidelity "fast"): rails fixed, no track forces
+S_RIGID_TRACK = 12  #: 1: rigid track (fidelity "fast", integration.longitudinal_only): rails fixed, no track forces
 S_KE_CAP = 13  #: kinetic energy no run can reach [J] (see simulation.DIVERGED_ENERGY): above it, diverged
 SIM_N = 14
 SKIP_VEHICLE, SKIP_TRACK, SKIP_CONTACT, SKIP_INTERFACES = 1, 2, 4, 8
@@ -155,7 +155,8 @@ CH_E = 12
 ENERGY_CHANNELS = ("kinetic", "vehicle_potential", "track_potential", "hertz", "stops", "stored",
                    "absorbed_couplers", "absorbed_anti_climbers", "absorbed_car_ends",
                    "dissipated_dampers", "dissipated_creep", "dissipated_friction")  #: names of E_* [J]
-#: after the energies: longitudinal momentum of all bodies (global x) [kg m/s]
+#: after the energies: generalised longitudinal momentum of all bodies (global x; wheelsets with
+#: their rolling mass m + I_wy / r0^2, their spin included) [kg m/s]
 CH_MOMENTUM = 1
 assert len(CAR_CHANNELS) == CH_CAR and len(IF_CHANNELS) == CH_IF and len(ENERGY_CHANNELS) == CH_E
 
