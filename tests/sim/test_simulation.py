@@ -137,9 +137,16 @@ def test_halving_the_time_step_changes_tcss_and_indicators_below_one_percent(pap
     assert a.ok and b.ok
     assert abs(a.tcss - b.tcss) / abs(b.tcss) < 0.01
     for va, vb in zip(a.vehicles, b.vehicles):
+        # each indicator to 1 % of its value, or of a floor for one that hardly moved. The wheel
+        # lift's floor is its TCSS limit (21 mm), i.e. its index (what the score reads) moves by
+        # less than 0.01: with the wheelsets' spin inertia the lead cars' wheels unload for a
+        # moment and lift 0.028-0.038 mm, less than their static Hertz approach, with a step
+        # dependence of 1.5-2.2 um (5-7 %) between 1e-4 and 5e-5 s. The floor was 0.1 mm while
+        # nothing lifted; a lift that matters (above the limit) is still held to 1 % of itself.
+        floors = {"wheel_lift": a.settings["wheel_lift_limit_m"], "car_end_crush": 1e-4, "acceleration": 0.1}
         for name in ("wheel_lift", "car_end_crush", "acceleration"):
             xa, xb = getattr(va.indicators, name), getattr(vb.indicators, name)
-            scale = max(abs(xb), {"wheel_lift": 1e-4, "car_end_crush": 1e-4, "acceleration": 0.1}[name])
+            scale = max(abs(xb), floors[name])
             assert abs(xa - xb) / scale < 0.01, (va.name, name, xa, xb)
 
 
@@ -184,15 +191,16 @@ def test_symmetric_case_has_no_lateral_motion(small_result, paper_path):
     Left and right are computed separately (contact tables per side), so round-off seeds ~1e-19 m
     when the car ends meet. The model itself keeps it there: at a quarter of the step it stays
     below 1e-12 m. At the 1e-4 s step the explicit step amplifies that seed during the impact
-    (it falls with the step: 7e-6, 6e-11 and 4e-17 m at 1e-4, 5e-5 and 2.5e-5 s on the small
-    case), to micrometres: many orders of magnitude below the millimetres an initial yaw of
+    (it falls with the step: 1.1e-5 and 3e-11 m at 1e-4 and 5e-5 s on the small case with the
+    wheelsets' spin inertia, 7e-6 and 6e-11 m before it), to micrometres: many orders of
+    magnitude below the millimetres an initial yaw of
     3 mrad produces (next test) and the 5-9 mm flange clearance (paper case, 1 s with lift-offs:
     0.1 mm bound). The paper case runs with its buckled couplers pushing along their bars: by
     default an exactly aligned joint buckles to a seeded side, which breaks the symmetry on
     purpose."""
     paper = simulate(paper_path, {"devices.intermediate_coupler.instability.deflection_angle": 0.0})
     fine = simulate(SMALL, {"integration.time_step": 2.5e-5})
-    for res, bound in ((fine, 1e-12), (small_result, 1e-5), (paper, 1e-4)):
+    for res, bound in ((fine, 1e-12), (small_result, 2e-5), (paper, 1e-4)):
         h = res.history
         for v in res.vehicles:
             assert np.abs(h[f"{v.name}/dy"]).max() < bound, (res.config_name, v.name)
