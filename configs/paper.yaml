@@ -151,8 +151,10 @@ wheel_rail:
                                     #   (standing train starting, the end of the collision): TCSS moved by < 5e-4 in the
                                     #   paper, shear and 3 mrad yaw cases. Fidelity fast raises v_min to what its step needs
   longitudinal_creep: true          # false only for momentum checks (no external longitudinal force)
-  table_lateral_range: 0.015        # [assumption] beyond flange contact (9 mm flange clearance at 1353 mm back-to-back)
-  table_points: 301                 # [assumption] 0.1 mm steps
+  table_lateral_range: 0.025        # [assumption] flange contact and climb: 9 mm flange clearance at 1353 mm
+                                    #   back-to-back; at 15 mm, 2 of 50 random extended designs clamped a
+                                    #   climbing wheel to the edge (17.7 mm) while scored; at 25 mm none
+  table_points: 501                 # [assumption] 0.1 mm steps
   table_roll_range: 0.02            # [assumption] covers 20 mm one-sided wheel lift (1.5 m contact base: 0.013 rad)
   table_roll_points: 9              # [assumption] 5 mrad steps; the gap is near-linear in roll
   table_yaw_range: 0.02             # [assumption] 1.1 deg relative to the track (bogie-limited yaw)

@@ -63,6 +63,9 @@ _MESSAGES = {
                 "while pressing on each other, or the anti-climber plates lost their overlap: override",
     "survival_space": "a vehicle's end crushed past its crush zone into the survival space by more than "
                       "verdicts.survival_space_limit (EN 15227: at most 50 mm)",
+    "off_table": "a wheelset pose left the contact table (its forces were clamped to the table's edge): the run "
+                 "left the range where the contact model holds (widen wheel_rail.table_lateral_range, "
+                 "table_roll_range or table_yaw_range)",
 }
 
 #: failure statuses judged on the whole run (the compiled loop runs on; the verdict reads its
@@ -245,8 +248,8 @@ class SimResult:
     #: "sheared" or "buckled" (for the heading pair: either coupler)
     coupler_overload: tuple[str, ...] = field(default=())
     #: wheel contact evaluations whose wheelset pose lay outside the contact table and were
-    #: clamped to its edge (core info[3]); 0 in a clean run. Not a failure status: see
-    #: OUT_OF_TABLE_NOTE.
+    #: clamped to its edge (core info[3]); 0 in a clean run. Any of them in a run that would
+    #: otherwise end normally makes it a failure, status "off_table" (docs/model-notes.md, "Verdicts")
     out_of_table: int = 0
     #: per interface (same order as ``interfaces``): override indicators
     interface_results: tuple[InterfaceResult, ...] = field(default=())
@@ -749,18 +752,20 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
                                            float(st[_sim.I_OVM]), overlap, overload[k]))
     verdicts = _verdicts(status, vd, derail_limit, vehicles, itf_results)
     ok = status in OK_STATUSES
+    oot = int(inf[3])
     if ok:
         for name in VERDICT_STATUSES:
             if not verdicts[name].passed:
                 status = name
                 ok = False
                 break
+    if ok and oot > 0:
+        status, ok = "off_table", False
     values_finite = all(math.isfinite(x) for v in vehicles for x in (v.vss,))
     tcss = train_collision_state_score([v.vss for v in vehicles if v.in_tcss]) if ok and values_finite else None
     if ok and not values_finite:
         status = "diverged"
     warn = []
-    oot = int(inf[3])
     if oot > 0:
         per_wheel_step = oot / max(steps * info.wheel_loads.size * 2, 1)
         warn.append(f"a wheelset pose left the contact table {oot} times (clamped to its edge; about "
@@ -825,13 +830,3 @@ def _fit_warnings(config: Config, packed, info: PackInfo, ist, if_names) -> list
                        f"of {ce[_dev.ES_VIMPACT]:.2f} m/s, below their 10-40 m/s) capped at "
                        f"car_ends.steady_ratio_max = {p[_dev.EP_ETA_MAX]:g}: no steady force above P_max")
     return out
-
-
-OUT_OF_TABLE_NOTE = (
-    "Out-of-table evaluations are a count (SimResult.out_of_table) and a warning, not a failure "
-    "status: the contact table covers the wheelset poses of running and flange contact (lateral "
-    "+-15 mm, roll and yaw +-20 mrad: a 28 mm one-sided lift on a 1.5 m base is 19 mrad); beyond "
-    "it a wheel is lifted above its flange, which the wheel-lift indicator and the 'derailed' "
-    "status already report. Whether a fraction of clamped evaluations should end a run "
-    "('off_table') needs the paper runs' counts first."
-)

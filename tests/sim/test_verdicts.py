@@ -239,3 +239,14 @@ def test_signed_accelerations_in_the_result(paper_path):
     assert set(d["verdicts"]) == {"derailment", "override", "survival_space", "deceleration"}
     assert "verdicts (EN 15227)" in r.table() and "override motion" in r.table()
     assert math.isfinite(d["interfaces"][0]["override_motion_m"])
+
+
+def test_a_run_off_its_contact_table_has_no_score():
+    # a table of +-1 mm lateral: a 3 mrad yaw of the lead car takes the wheelsets past its edge
+    narrow = {"wheel_rail.table_lateral_range": 0.001, "wheel_rail.table_points": 21, "scenario.carbody_yaw": 0.003}
+    r = crash_env.simulate("small", narrow)
+    assert r.out_of_table > 0
+    assert r.status == "off_table" and r.tcss is None and not r.ok
+    assert any("left the contact table" in w for w in r.warnings)
+    wide = crash_env.simulate("small", {"scenario.carbody_yaw": 0.003})
+    assert wide.out_of_table == 0 and wide.ok
