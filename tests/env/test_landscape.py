@@ -1,7 +1,7 @@
 """A landscape that separates optimisers: every variable of the built-in spaces ``table4`` and
 ``extended`` moves the TCSS on each config the space is offered with
 (``crash_env.design.OFFERED_CONFIGS``). Real simulations, one batch: the space's centre design
-(zero action) and, per variable, the centre with that variable alone at the low end of its search
+(zero action, its categorical at CENTRE_CHOICES) and, per variable, the centre with that variable alone at the low end of its search
 range (a categorical: its other choice); a variable that does not move the TCSS there gets a
 second run at the high end before it is declared dead. ``free``'s variables are ``extended``'s
 (same ranges) around a nearly equal centre; ``python agents/evaluate.py --reference`` sweeps it
@@ -27,6 +27,12 @@ def _level(v, centre, end: float):
     return v.decode(end)
 
 
+#: the categorical level of the centre design: the zero action's is "shear", in which the paper
+#: design derails (a wheel above its flange: no TCSS), and a failing centre shows no variable's
+#: effect on the score; "instability" scores
+CENTRE_CHOICES = {"intermediate_overload": "instability"}
+
+
 def _runs(cfg_name: str, end: float, only=None):
     """[(space, variable or None, result)] of one batch on ``cfg_name``."""
     from crash_env.simulation import simulate_batch
@@ -36,7 +42,8 @@ def _runs(cfg_name: str, end: float, only=None):
         if cfg_name not in OFFERED_CONFIGS[space_name]:
             continue
         p = crash_env.problem(cfg_name, space_name)
-        centre = p.design_space.centre()
+        centre = {**p.design_space.centre(),
+                  **{k: c for k, c in CENTRE_CHOICES.items() if k in p.design_space.names}}
         if only is None:
             rows.append((space_name, None))
             configs.append(p.config_for(centre))

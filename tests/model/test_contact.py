@@ -196,7 +196,8 @@ def test_table_lookup_matches_trace_line(paper_config):
         exact = C.trace_contact(geo, 0, np.array([y]), roll, yaw)[0]
         errors.append(abs(v[0, C.Q.GAP] - exact[0, C.Q.GAP]))
     assert np.median(errors) < 1e-6 and np.percentile(errors, 90) < 3e-6 and max(errors) < 2e-5
-    assert W.lookup_contact(t.geometry, t.grid, 0, 0.0, 0.0, 0.02, v) == 1  # beyond the table: flagged
+    beyond = -t.grid[W.G_Y0] + 0.005  # 5 mm past the table's lateral edge
+    assert W.lookup_contact(t.geometry, t.grid, 0, 0.0, 0.0, beyond, v) == 1  # beyond the table: flagged
 
 
 def test_plot_contact_writes_png(paper_config, tmp_path):
