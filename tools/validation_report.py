@@ -727,31 +727,35 @@ def _explain(data) -> list[str]:
     comp = [r["intermediate_coupler_max_compression_m"] for r in rows
             if r.get("intermediate_coupler_max_compression_m") is not None]
     pairs = [p for n in PAPER_STUDIES for p in _pairs(data.get(n) or [])]
-    if pairs and bs is not None:
+    if pairs and b is not None:
         higher = sum(1 for a, c in pairs if c > a)
+        derailed_shear = sum(1 for a, c in pairs if c >= FAILURE_TCSS)
+        bsx = bs or {}
         out += ["### 4.2 Instability and shearing", ""]
         out.append(
-            f"The intermediate couplers now reach their overload in both modes (largest compression "
+            f"The intermediate couplers reach their overload in both modes (largest compression "
             f"{_fmt(max(comp), 3)} m, past the 0.06 m buffer and 0.34 m tube of Table 2), and the two modes differ: "
-            f"shearing scores higher than instability in {higher} of {len(pairs)} case pairs (paper design: "
-            f"{_fmt(bs['tcss'])} against {_fmt(b['tcss'])}), the paper the other way round (11.35 against 12.15). "
+            f"shearing scores worse than instability in {higher} of {len(pairs)} case pairs"
+            + (f" ({derailed_shear} of them because the shear run derails and has no TCSS)" if derailed_shear else "")
+            + f"; paper design: {_fmt(bsx.get('tcss')) if bsx.get('tcss') is not None else bsx.get('status', '-')} "
+            f"against {_fmt(b['tcss'])}, the paper the other way round (11.35 against 12.15). "
             "A buckled coupler keeps a residual force along its swing-limited bar; a sheared one is gone, and the "
             "A1-A2 car ends then meet across their vertical offset and carry the train's force. With the heading "
             "crush force below the lead carbody's centre of gravity, that pitches the lead car front-down "
-            f"(largest pitch {_fmt((bs.get('lead_moving_max_pitch_rad') or 0.0) * 1e3, 1)} mrad against "
+            f"(largest pitch {_fmt((bsx.get('lead_moving_max_pitch_rad') or 0.0) * 1e3, 1)} mrad against "
             f"{_fmt((b.get('lead_moving_max_pitch_rad') or 0.0) * 1e3, 1)} mrad with instability); its rear air springs "
             "go slack (they push only), the 60 mm lifting stops haul the rear bogie up (the assumed clearances "
-            "decide how far: section 5's shear diagnostics), and its wheels lift "
-            f"{_fmt((bs.get('lead_moving_wheel_lift_m') or 0.0) * 1e3, 1)} mm"
-            + (f" at t = {_fmt(bs['lead_moving_lift_time_s'])} s" if bs.get("lead_moving_lift_time_s") else "")
-            + f" (flange height 28 mm; {_fmt((b.get('lead_moving_wheel_lift_m') or 0.0) * 1e3, 1)} mm with instability). "
-            "The sign of the difference follows that pitch, i.e. the heights the paper leaves open.")
+            "decide how far: section 5's shear diagnostics), and a wheel lifts past the 28 mm flange: the run "
+            "ends `derailed`"
+            + (f" at t = {_fmt(bsx['end_time_s'])} s" if bsx.get("status") == "derailed" and bsx.get("end_time_s") else "")
+            + f" ({_fmt((b.get('max_wheel_lift_m') or 0.0) * 1e3, 1)} mm with instability). "
+            "The verdict follows that pitch and the two lifting-stop clearances, i.e. values the paper leaves "
+            "open; the wheelsets' spin inertia (5 % more kinetic energy) made it larger.")
         out.append("")
 
     # 4.3 failed runs and wheels above the flange
     failed = [r for r in rows if r.get("tcss") is None]
     scored = [r for r in rows if r.get("tcss") is not None]
-    warned = [r for r in scored if "derailment is likely" in (r.get("warnings") or "")]
     out += ["### 4.3 Runs without a TCSS, and wheels above the flange", ""]
     if failed:
         by: dict[str, list[str]] = {}
@@ -765,39 +769,14 @@ def _explain(data) -> list[str]:
                    + "; ".join(f"{k}: {', '.join(v)}" for k, v in by.items()) + ".")
         out.append("")
         out.append(
-            "`derailed`: a wheel lifted above its 28 mm flange and moved laterally off the rail. These are yawed "
-            "runs with sheared intermediate couplers: the shear-mode pitch of 4.2 lifts the lead car's rear "
-            "wheelsets to the flange height, and the yaw gives them the lateral push that takes them off (with "
-            "instability the wheels stay down and every yaw scores).")
+            "`derailed`: a wheel lifted above its flange height (28 mm; `verdicts.derailment_lift_fraction`), "
+            "whether or not it has moved sideways: the run stops there. Every one of them has sheared intermediate "
+            "couplers: the shear-mode pitch of 4.2 lifts the lead car's rear wheelsets past the flange (with "
+            "instability the wheels stay down and every run scores).")
         out.append("")
     else:
         out.append(f"Every one of the {len(rows)} study runs ends with a TCSS.")
         out.append("")
-    out.append(
-        "Two defects made yawed runs fail before, and are fixed: (1) the wheelsets' spin is slaved to their speed "
-        "(no spin DOF), but the contact force's moment about the axle did not act through that constraint, so "
-        "the prescribed rotation fed energy in (creep forces did up to 2 % of the initial kinetic energy of "
-        "positive work, and +yaw and -yaw stopped mirroring each other); (2) without pivot friction the "
-        "compressed A1-A2 coupler bar, whose centring is 20 times below the critical value, buckled sideways at "
-        "any lead-car yaw (Y/Q 1.3-1.4 on the lead car's rear wheelsets, 100-230 kN of lateral bar force at 3 "
-        "mrad); a loaded steel spherical pivot (mu 0.1, an assumption) holds such kinks.")
-    out.append("")
-    if warned:
-        out.append(
-            f"{len(warned)} of the {len(scored)} scored runs carry the warning that a wheel lifted above the flange "
-            "height (derailment is likely): "
-            + ", ".join(f"{r['study']} {r['label']} ({r['mode']}, "
-                        f"{_fmt(max(r.get('lead_moving_wheel_lift_m') or 0, r.get('lead_standing_wheel_lift_m') or 0) * 1e3, 1)} mm)"
-                        for r in warned[:12])
-            + (", ..." if len(warned) > 12 else "")
-            + ". They are scored because the lifted wheelsets did not leave the rail sideways (no lateral force in "
-            "the symmetric runs; in the yawed ones the lateral motion stayed on the tabulated rail head); the "
-            "mechanism is that of 4.2: all of them have sheared intermediate couplers"
-            + ("" if all(r["mode"] == "shear" for r in warned) else " except "
-               + ", ".join(f"{r['study']} {r['label']}" for r in warned if r["mode"] != "shear"))
-            + ".")
-        out.append("")
-
     out += ["### 4.4 Missing parameters that could explain the differences", "",
             "Section 5 ranks them by their effect on TCSS:", "",
             "- the heights of the carbody centre of gravity, couplers, anti-climbers and crush sections (the lever "
@@ -910,6 +889,26 @@ def _en15227_section(rows) -> list[str]:
     out.append("")
     kinked = [(r, a) for r, a in assessed if r.get("side") != "diagnostic" and a["override"]]
     diag = [(r, a) for r, a in assessed if r.get("side") == "diagnostic"]
+    held = [(r, a) for r, a in assessed if r.get("side") != "diagnostic" and not a["override"]
+            and (r.get("x") or 0) > 0]
+    loose = [(r, a) for r, a in diag if r["case"].split("/")[2:3] == ["nocarrier"]]
+    if held and loose and not kinked:
+        (r, a), (rl, al) = held[0], loose[0]
+        out.append(
+            f"Mechanism ({r['label']}): while pressed together the heading couplers are one locked bar, pivot to "
+            "pivot; the initial offset kinks it, and under the collapse-tube force the kink grows (a compressed "
+            "bar's negative stiffness F / L against the two cars' pitch and heave restraint). The shank that "
+            "points down the kink sinks onto its carrier (push-only, 5 mm play; the other one lifts off its own), "
+            "which holds the bar's angle against that carbody; the cab ends then move "
+            f"{_fmt(a['offset_change_m'] * 1e3, 1)} mm vertically relative to each other, inside the 4 in of "
+            "49 CFR 238.707, and the anti-climbers engage with "
+            f"{_fmt((r.get('heading_anti_climber_overlap_m') or 0) * 1e3, 0)} mm of their 300 mm plates overlapping. "
+            f"Without the carriers (diagnostic row {rl['label']!r}) only pivot friction holds the kink (about "
+            f"2 mu r / L): the ends move {_fmt(al['offset_change_m'] * 1e3, 0)} mm, "
+            f"{_fmt((rl.get('heading_anti_climber_overlap_m') or 0) * 1e3, 0)} mm of plate overlap is left, and the "
+            f"run fails as `{rl['status']}`. The carrier's play, stiffness and strength are assumptions (its "
+            "strength is the 445 kN of 49 CFR 238.207), so this verdict rests on them.")
+        out.append("")
     if kinked:
         r, a = kinked[0]
         out.append(

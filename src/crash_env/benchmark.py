@@ -65,8 +65,8 @@ OBJECTIVES: dict[str, tuple[str, str, str]] = {
 }
 
 #: TCSS charged for a run that did not end normally with the fixed penalty. It must be worse
-#: than any run that ends normally: the paper's design scores TCSS 7.38 (instability) and 9.21
-#: (shear) in this model (configs/paper.yaml, 4 + 4 cars; docs/VALIDATION.md); 1000 would need
+#: than any run that ends normally: scored runs of configs/paper.yaml (4 + 4 cars) lie between
+#: about 3 and 11 (docs/VALIDATION.md); 1000 would need
 #: every one of the eight vehicles' VSS above 120, i.e. indicators of order a hundred times their
 #: EN 15227 limits.
 DEFAULT_FAILURE_TCSS = FAILURE_TCSS

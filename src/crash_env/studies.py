@@ -272,17 +272,21 @@ def _en15227(base, modes) -> list[Case]:
             out.append(Case("en15227", f"en15227/{x:g}/{mode}", mode, "scenario.carbody_raise", dz,
                             f"36 km/h, {x:g} mm offset", ov, x))
         # diagnostics of the heading pair's vertical kink at the largest offset: the locked bar
-        # held by twice the pivot friction, or centred at its critical stiffness L F / 2
+        # held by twice the pivot friction, centred at its critical stiffness L F / 2, or left
+        # without the carrier under its shanks
         dz = max(EN15227_OFFSETS)
         x = round(dz * 1e3, 9)
         hc = base.devices.heading_coupler
         bar = 2.0 * (hc.length + hc.pivot_setback)
         critical = bar * hc.collapse_tube.force / 2.0
-        for tag, key, value, what in (
-                ("friction", "devices.heading_coupler.swing.pivot_friction", 2.0 * hc.swing.pivot_friction,
-                 f"heading pivot friction {2.0 * hc.swing.pivot_friction:g}"),
-                ("centring", "devices.heading_coupler.swing.vertical_centring", critical,
-                 f"heading vertical centring {critical:.3g} N m/rad (L F / 2)")):
+        diagnostics = [
+            ("friction", "devices.heading_coupler.swing.pivot_friction", 2.0 * hc.swing.pivot_friction,
+             f"heading pivot friction {2.0 * hc.swing.pivot_friction:g}"),
+            ("centring", "devices.heading_coupler.swing.vertical_centring", critical,
+             f"heading vertical centring {critical:.3g} N m/rad (L F / 2)")]
+        if hc.carrier is not None:  # the mechanism: the same case without the shank's carrier
+            diagnostics.append(("nocarrier", "devices.heading_coupler.carrier", None, "no heading coupler carrier"))
+        for tag, key, value, what in diagnostics:
             ov = {"scenario.impact_speed": EN15227_SPEED, "scenario.carbody_raise": dz,
                   "scenario.carbody_pitch": 0.0, "scenario.carbody_yaw": 0.0, **_mode_overrides(mode), key: value}
             out.append(Case("en15227", f"en15227/{x:g}/{tag}/{mode}", mode, key, value,
