@@ -216,7 +216,8 @@ def test_en15227_study_runs_and_is_assessed(tmp_path, capsys):
 
     assert cli.main(["study", "en15227", "--config", str(REDUCED), "--out", str(tmp_path), "--quiet"]) == 0
     rows = read_csv(tmp_path / "en15227.csv")
-    assert [r["case"] for r in rows] == ["en15227/0/", "en15227/40/", "en15227/40/friction/", "en15227/40/centring/"]
+    assert [r["case"] for r in rows] == ["en15227/0/", "en15227/40/", "en15227/40/friction/", "en15227/40/centring/",
+                                        "en15227/40/nocarrier/"]
     for r in rows:
         a = en15227_assessment(r)
         assert [v["name"] for v in a["vehicles"]] == ["moving A1", "standing A1"]
