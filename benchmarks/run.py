@@ -226,11 +226,16 @@ def bench_rail_modes(reps: int) -> dict:
         out[name] = row
     ref = out["reference"]
     for row in out.values():
-        d_tcss = max(abs(row[m]["tcss"] - ref[m]["tcss"]) for m in ("instability", "shear"))
-        d_ind = np.max(np.abs(np.array([row[m]["indicators"] for m in ("instability", "shear")])
-                              - np.array([ref[m]["indicators"] for m in ("instability", "shear")])), axis=(0, 1))
-        row["vs_reference"] = {"max_abs_tcss_diff": d_tcss, "max_abs_lift_diff_m": float(d_ind[0]),
-                               "max_abs_crush_diff_m": float(d_ind[1]), "max_abs_acc_diff_m_s2": float(d_ind[2])}
+        # modes scored in both (a derailed run has no TCSS; its status must then agree)
+        both = [m for m in ("instability", "shear") if row[m]["tcss"] is not None and ref[m]["tcss"] is not None]
+        d_tcss = max((abs(row[m]["tcss"] - ref[m]["tcss"]) for m in both), default=None)
+        d_ind = np.max(np.abs(np.array([row[m]["indicators"] for m in both])
+                              - np.array([ref[m]["indicators"] for m in both])), axis=(0, 1)) if both else [None] * 3
+        row["vs_reference"] = {"max_abs_tcss_diff": d_tcss, "modes_compared": both,
+                               "same_status": all(row[m]["status"] == ref[m]["status"] for m in ("instability", "shear")),
+                               "max_abs_lift_diff_m": None if d_ind[0] is None else float(d_ind[0]),
+                               "max_abs_crush_diff_m": None if d_ind[1] is None else float(d_ind[1]),
+                               "max_abs_acc_diff_m_s2": None if d_ind[2] is None else float(d_ind[2])}
     return out
 
 
