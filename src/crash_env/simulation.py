@@ -10,7 +10,6 @@ track section or derails has a failure ``status`` and no TCSS (``tcss is None``)
 from __future__ import annotations
 
 import json
-import functools
 import math
 import os
 import threading
@@ -24,9 +23,9 @@ import numpy as np
 
 from .config import Config, ConfigError, load_config
 from .files import atomic_write, atomic_write_bytes
-from .core import devices as _dev
+from .core import layout as _L
 from .core import simulation as _sim
-from .core.constants import GRAVITY
+from .core.constants import GRAVITY, RUNAWAY_DISPLACEMENT, RUNAWAY_ROTATION
 from .metrics import (
     VehicleIndicators,
     car_end_crush,
@@ -38,6 +37,7 @@ from .metrics import (
     vehicle_safety_score,
 )
 from .model.caches import known_finite
+from .model import unpack as _unpack
 from .model.pack import PackInfo, pack
 
 __all__ = ["simulate", "simulate_batch", "SimResult", "VehicleResult", "InterfaceResult", "Verdict", "History",
@@ -54,8 +54,8 @@ _MESSAGES = {
     "collision_over": "collision over: nothing absorbed for the quiet time",
     "diverged": "the state became non-finite (NaN or infinite) or the kinetic energy grew past 1.1 times its "
                 "initial value (nothing in the model is an energy source): the run diverged",
-    "runaway": (f"a carbody or frame moved more than {_sim.RUNAWAY_DISPLACEMENT} m or "
-                f"{_sim.RUNAWAY_ROTATION} rad from its static state: outside the model's range"),
+    "runaway": (f"a carbody or frame moved more than {RUNAWAY_DISPLACEMENT} m or "
+                f"{RUNAWAY_ROTATION} rad from its static state: outside the model's range"),
     "off_track": "a wheelset left its car's track section (longer run than the section allows)",
     "derailed": "a wheel lifted above the derailment limit (verdicts.derailment_lift_fraction of its flange "
                 "height): it has left the rail (EN 15227: each bogie keeps a wheelset on the track)",
@@ -72,7 +72,7 @@ _MESSAGES = {
 #: indicators at the end), in the order a result reports the first that applies
 VERDICT_STATUSES = ("override", "survival_space")
 
-_CAR_CHANNELS, _IF_CHANNELS, _ENERGY_CHANNELS = _sim.CAR_CHANNELS, _sim.IF_CHANNELS, _sim.ENERGY_CHANNELS
+_ENERGY_CHANNELS = _L.ENERGY_CHANNELS
 
 
 class SimulationError(RuntimeError):
@@ -401,7 +401,7 @@ def _check_run_size(config: Config) -> None:
         out_every = max(1, round(per_out)) if math.isfinite(per_out) else 1
         rows = steps / out_every + 2
         nc = len(config.trainsets.moving.cars) + len(config.trainsets.standing.cars)
-        size = rows * _sim.n_channels(nc, max(nc - 1, 1)) * 8
+        size = rows * _L.n_channels(nc, max(nc - 1, 1)) * 8
         if size > MAX_HISTORY_BYTES:
             problems.append(f"integration.output_rate = {integ.output_rate:g}: the stored histories would take "
                             f"{size / 2**30:.3g} GiB ({rows:.3g} rows over scenario.end_time = {sc.end_time:g} s); "
@@ -471,8 +471,8 @@ def _buffers(packed, info: PackInfo):
     nc = info.x0.shape[0]
     ni = packed.if_cars.shape[0]
     rows = info.n_steps // info.out_every + 2
-    return (info.x0.copy(), info.v0.copy(), np.zeros((ni, _sim.I_N)),
-            np.zeros((rows, _sim.n_channels(nc, ni))), np.zeros(nc), np.zeros(nc), np.zeros(4))
+    return (info.x0.copy(), info.v0.copy(), np.zeros((ni, _L.I_N)),
+            np.zeros((rows, _L.n_channels(nc, ni))), np.zeros(nc), np.zeros(nc), np.zeros(4))
 
 
 def simulate(config_or_path, overrides=None, *, progress: bool = False, check: bool = False) -> SimResult:
@@ -525,7 +525,7 @@ def _run_with_progress(packed, info, x, v, ist, hist, acc, lift, inf) -> None:
             error.append(exc)
 
     th = threading.Thread(target=target, daemon=True)
-    dt = float(packed.sim[_sim.S_DT])
+    dt = float(packed.sim[_L.S_DT])
     with tqdm(total=round(info.n_steps * dt, 6), unit="s sim", desc="collision",
               bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s simulated [{elapsed}<{remaining}]") as bar:
         th.start()
@@ -643,34 +643,9 @@ def _end_shares(config: Config, info: PackInfo) -> np.ndarray:
     return shares
 
 
-@functools.lru_cache(maxsize=64)
-def _history_columns(names: tuple, if_names: tuple) -> tuple[dict[str, int], dict[str, str]]:
-    """The output table's columns by series name, and their units (core.simulation's channel
-    layout): shared by the results of one train layout (read only)."""
-    columns: dict[str, int] = {}
-    units: dict[str, str] = {}
-    nc, ni = len(names), len(if_names)
-    for c in range(nc):
-        for j, (ch, unit) in enumerate(_CAR_CHANNELS):
-            columns[f"{names[c]}/{ch}"] = 1 + c * _sim.CH_CAR + j
-            units[f"{names[c]}/{ch}"] = unit
-    for k in range(ni):
-        for j, (ch, unit) in enumerate(_IF_CHANNELS):
-            columns[f"{if_names[k]}/{ch}"] = 1 + nc * _sim.CH_CAR + k * _sim.CH_IF + j
-            units[f"{if_names[k]}/{ch}"] = unit
-    e0 = 1 + nc * _sim.CH_CAR + ni * _sim.CH_IF
-    for j, ch in enumerate(_ENERGY_CHANNELS):
-        columns[f"energy/{ch}"] = e0 + j
-        units[f"energy/{ch}"] = "J"
-    columns["momentum/x"] = e0 + _sim.CH_E
-    units["momentum/x"] = "kg m/s"
-    return columns, units
-
-
 def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, wall) -> SimResult:
-    status = _sim.STATUS_NAMES[int(inf[0])]
-    steps = int(inf[1])
-    rows = int(inf[2])
+    run = _unpack.run_info(inf)
+    status, steps, rows = run.status, run.steps, run.rows
     h = hist[:rows]
     layout = info.layout
     nc = len(layout.cars)
@@ -684,26 +659,24 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
             a, b = layout.cars[itf.car_a], layout.cars[itf.car_b]
             first, second = sorted((a, b), key=lambda c: c.index)
             if_names.append(f"{a.side} {first.name}-{second.name}")
-    columns, units = _history_columns(names, tuple(if_names))
+    columns, units = _unpack.history_columns(names, tuple(if_names))
     history = History(h, columns, units)
-    e0 = 1 + nc * _sim.CH_CAR + ni * _sim.CH_IF
+    memory = [_unpack.interface_memory(ist[k], itf.kind == "heading") for k, itf in enumerate(layout.interfaces)]
 
     ke0 = info.initial_kinetic
-    E = h[:, e0:e0 + _sim.CH_E]
+    et = _unpack.energy_table(h, nc, ni)
+    E = et.table
     total = E.sum(axis=1)
     if ke0 > 0 and rows > 0 and np.all(np.isfinite(total)):
         err = (total - total[0]) / ke0
         bal, bal_end = float(np.max(np.abs(err))), float(err[-1])
     else:
         bal = bal_end = float("nan")
-    last = E[-1] if rows else np.full(_sim.CH_E, np.nan)
-    first_row = E[0] if rows else np.full(_sim.CH_E, np.nan)
-    elastic = [_sim.E_VEH, _sim.E_TRACK, _sim.E_HERTZ, _sim.E_STOPS, _sim.E_STORED]
-    energy = {"initial_kinetic": ke0, "kinetic": float(last[_sim.E_KIN]),
-              "elastic_change": float(sum(last[i] - first_row[i] for i in elastic))}
-    for j, ch in enumerate(_ENERGY_CHANNELS):
+    energy = {"initial_kinetic": ke0, "kinetic": et.last("kinetic"),
+              "elastic_change": float(sum(et.last(n) - et.first(n) for n in et.ELASTIC))}
+    for ch in _ENERGY_CHANNELS:
         if ch.startswith(("absorbed", "dissipated")):
-            energy[ch] = float(last[j])
+            energy[ch] = et.last(ch)
     energy["balance_error"] = bal
     energy["balance_error_end"] = bal_end
 
@@ -712,7 +685,7 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
     wl_limit = tc.wheel_lift_limit_fraction * info.flange_height
     derail_limit = vd.derailment_lift_fraction * info.flange_height
     limits = (wl_limit, tc.crush_limit, tc.acceleration_limit)
-    approach = np.array([float(ist[k, _sim.I_CE + _dev.ES_XMAX]) for k in range(ni)])
+    approach = np.array([m.crush_max for m in memory])
     if_pairs = np.array([(itf.car_a, itf.car_b) for itf in layout.interfaces], dtype=np.int64).reshape(ni, 2)
     per_end, crush = car_end_crush(approach, if_pairs, nc, tc.crush_reading, _end_shares(config, info))
     # survival space: each end's own crush (half its pair's: in series at one force) past its zone
@@ -726,7 +699,7 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
     vehicles = []
     for c, car in enumerate(layout.cars):
         # the channel is global x; a trainset's own sense faces the collision: +x moving, -x standing
-        v_own = (1.0 if car.side == "moving" else -1.0) * h[:, 1 + c * _sim.CH_CAR + _sim.CH_VX]
+        v_own = (1.0 if car.side == "moving" else -1.0) * _unpack.car_velocity(h, c)
         ok_hist = rows >= 2 and bool(np.all(np.isfinite(v_own)))
         signed = signed_window_extreme(t_h, v_own, tc.acceleration_window) if ok_hist else float("nan")
         pulse = pulse_mean_deceleration(t_h, v_own) if ok_hist else float("nan")
@@ -736,23 +709,17 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
         ends = tuple((if_names[k], float(per_end[k, e])) for k in range(ni) for e in range(2) if if_pairs[k, e] == c)
         vehicles.append(VehicleResult(names[c], car.side, car.index, ind, idx, vehicle_safety_score(idx), in_tcss,
                                       ends))
-    overload = []
-    for k, itf in enumerate(layout.interfaces):
-        flags = [ist[k, o + _dev.CS_SHEARED] for o in (_sim.I_CA, _sim.I_CB)] if itf.kind == "heading" else \
-            [ist[k, _sim.I_CA + _dev.CS_SHEARED]]
-        buckled = ist[k, _sim.I_CA + _dev.CS_BUCKLED] > 0.5
-        overload.append("sheared" if max(flags) > 0.5 else "buckled" if buckled else "none")
+    overload = ["sheared" if m.sheared else "buckled" if m.buckled else "none" for m in memory]
     itf_results = []
     plate = config.devices.anti_climber.plate_height
-    for k, itf in enumerate(layout.interfaces):
-        st = ist[k]
-        met = itf.kind == "heading" and (st[_sim.I_AC + _dev.AS_DMAX] > 0.0 or st[_sim.I_ACDZ] > 0.0)
-        overlap = plate - float(st[_sim.I_ACDZ]) if itf.kind == "heading" and met else None
-        itf_results.append(InterfaceResult(if_names[k], itf.kind, bool(st[_sim.I_LOADED] > 0.5), float(st[_sim.I_DZ0]),
-                                           float(st[_sim.I_OVM]), overlap, overload[k]))
+    for k, (itf, m) in enumerate(zip(layout.interfaces, memory)):
+        met = itf.kind == "heading" and (m.anti_climber_max > 0.0 or m.anti_climber_face_offset > 0.0)
+        overlap = plate - m.anti_climber_face_offset if met else None
+        itf_results.append(InterfaceResult(if_names[k], itf.kind, m.loaded, m.offset_at_load, m.override_motion,
+                                           overlap, overload[k]))
     verdicts = _verdicts(status, vd, derail_limit, vehicles, itf_results)
     ok = status in OK_STATUSES
-    oot = int(inf[3])
+    oot = run.out_of_table
     if ok:
         for name in VERDICT_STATUSES:
             if not verdicts[name].passed:
@@ -771,7 +738,7 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
         warn.append(f"a wheelset pose left the contact table {oot} times (clamped to its edge; about "
                     f"{100 * per_wheel_step:.3g} % of wheel-steps): contact forces there are the edge's, "
                     "not the pose's")
-    warn.extend(_fit_warnings(config, packed, info, ist, if_names))
+    warn.extend(_fit_warnings(packed, memory, if_names))
     settings = {"wheel_lift_limit_m": wl_limit, "crush_limit_m": tc.crush_limit,
                 "acceleration_limit_m_s2": tc.acceleration_limit, "acceleration_window_s": tc.acceleration_window,
                 "vehicles": tc.vehicles, "crush_reading": tc.crush_reading,
@@ -815,18 +782,16 @@ def _verdicts(status: str, vd, derail_limit: float, vehicles, itf_results) -> di
     return out
 
 
-def _fit_warnings(config: Config, packed, info: PackInfo, ist, if_names) -> list[str]:
+def _fit_warnings(packed, memory, if_names) -> list[str]:
     """Where the car-end law left the range of its fits: a steady coefficient eta capped at
     car_ends.steady_ratio_max (Eq. 16-20 extrapolated, a plateau above the peak force)."""
     out = []
-    for k in range(ist.shape[0]):
-        ce = ist[k, _sim.I_CE:_sim.I_CE + _dev.CAR_END_NSTATE]
-        if ce[_dev.ES_STARTED] < 0.5:
+    for k, m in enumerate(memory):
+        if not m.car_end_started:
             continue
-        p = packed.ce_par[k]
-        raw = p[_dev.EP_ETA_STATIC] * _dev.xi_eta_velocity(_dev.velocity_ratio(ce[_dev.ES_VIMPACT]))
-        if raw > p[_dev.EP_ETA_MAX]:
+        raw, cap = _unpack.car_end_eta(packed.ce_par[k], m.car_end_impact_speed)
+        if raw > cap:
             out.append(f"car-end steady coefficient eta = {raw:.3f} at {if_names[k]} (fits of Eq. 16-20 at an approach "
-                       f"of {ce[_dev.ES_VIMPACT]:.2f} m/s, below their 10-40 m/s) capped at "
-                       f"car_ends.steady_ratio_max = {p[_dev.EP_ETA_MAX]:g}: no steady force above P_max")
+                       f"of {m.car_end_impact_speed:.2f} m/s, below their 10-40 m/s) capped at "
+                       f"car_ends.steady_ratio_max = {cap:g}: no steady force above P_max")
     return out
