@@ -803,11 +803,14 @@ def run_batch(pb, xs, vs, ists, hists, acc_max, lift_max, infos):
         ii = np.int64(i)
         gi = np.int64(0) if ng == 1 else ii  # a leading axis of 1: contact tables shared by the batch
         yi = np.int64(0) if ny == 1 else ii  # likewise the track's mode shapes at the sleepers
-        q = Packed(pb.heading[i], pb.mass[i], pb.free[i], pb.K[i], pb.C[i], pb.veh_cols[i], pb.veh_ncols[i],
-                   pb.f_const[i], pb.u_ref[i],
-                   pb.ws_s[i], pb.ws_table[i], pb.wr_geometry[gi], pb.wr_grid[i], pb.wr_params[i],
-                   pb.tr_Ys[yi], pb.tr_YsT[yi], pb.tr_omega2[i], pb.tr_par[i], pb.tr_len[i], pb.tr_amp[i], pb.stop_G[i],
-                   pb.stop_cols[i], pb.stop_ncols[i], pb.stop_e0[i], pb.stop_par[i], pb.stop_k[i], pb.if_cars[i], pb.if_kind[i], pb.if_r[i],
-                   pb.if_p0[i], pb.if_rest[i], pb.cpl_par[i], pb.ac_par[i], pb.ce_par[i], pb.ce_poly[i],
-                   pb.ce_nv[i], pb.sim[i])
+        # by name, not position: a field added to Packed and left out here fails to compile
+        q = Packed(heading=pb.heading[i], mass=pb.mass[i], free=pb.free[i], K=pb.K[i], C=pb.C[i],
+                   veh_cols=pb.veh_cols[i], veh_ncols=pb.veh_ncols[i], f_const=pb.f_const[i], u_ref=pb.u_ref[i],
+                   ws_s=pb.ws_s[i], ws_table=pb.ws_table[i], wr_geometry=pb.wr_geometry[gi], wr_grid=pb.wr_grid[i],
+                   wr_params=pb.wr_params[i], tr_Ys=pb.tr_Ys[yi], tr_YsT=pb.tr_YsT[yi], tr_omega2=pb.tr_omega2[i],
+                   tr_par=pb.tr_par[i], tr_len=pb.tr_len[i], tr_amp=pb.tr_amp[i], stop_G=pb.stop_G[i],
+                   stop_cols=pb.stop_cols[i], stop_ncols=pb.stop_ncols[i], stop_e0=pb.stop_e0[i],
+                   stop_par=pb.stop_par[i], stop_k=pb.stop_k[i], if_cars=pb.if_cars[i], if_kind=pb.if_kind[i],
+                   if_r=pb.if_r[i], if_p0=pb.if_p0[i], if_rest=pb.if_rest[i], cpl_par=pb.cpl_par[i],
+                   ac_par=pb.ac_par[i], ce_par=pb.ce_par[i], ce_poly=pb.ce_poly[i], ce_nv=pb.ce_nv[i], sim=pb.sim[i])
         run(q, xs[i], vs[i], ists[i], hists[i], acc_max[i], lift_max[i], infos[i])

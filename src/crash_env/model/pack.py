@@ -529,7 +529,7 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
     if_kind = np.zeros(ni, np.int64)
     if_r = np.zeros((ni, 3, 2, 3))
     if_p0 = np.zeros((ni, 3, 2, 3))
-    if_rest = np.zeros((ni, 8))
+    if_rest = np.zeros((ni, _L.IF_NREST))
     cpl_par = np.zeros((ni, 2, _dev.COUPLER_NPARAM))
     ac_par = np.zeros((ni, _dev.ANTI_CLIMBER_NPARAM))
     ce_par = np.zeros((ni, _dev.CAR_END_NPARAM))
@@ -554,6 +554,7 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
             xe = ct.front_end.distance if end == "front" else -ct.rear_end.distance
             xp = xe - math.copysign(cpl.pivot_setback, xe)  # the coupler's pivot, behind the end plane
             h_cg = ct.carbody_cg_height
+            # the interface points in the order PT_COUPLER, PT_ANTI_CLIMBER, PT_END
             pts = ((xp, 0.0, cpl.height - h_cg), (xe, 0.0, dev.anti_climber.height - h_cg), (xe, 0.0, sec_cz - h_cg))
             for kind, r in enumerate(pts):
                 if_r[k, kind, e] = r
@@ -562,13 +563,13 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
                 p_now[k, kind, e] = if_p0[k, kind, e] + np.array([car.heading * d[0], car.heading * d[1], d[2]])
             ce_poly[k, e, : sec.shape[0]] = sec
             ce_nv[k, e] = sec.shape[0]
-        dist = float(np.linalg.norm(p_now[k, 0, 1] - p_now[k, 0, 0]))
+        dist = float(np.linalg.norm(p_now[k, _L.PT_COUPLER, 1] - p_now[k, _L.PT_COUPLER, 0]))
         if itf.kind == "heading":
-            if_rest[k, 0] = dist - config.scenario.initial_gap
+            if_rest[k, _L.R_COUPLER] = dist - config.scenario.initial_gap
             cpl_par[k, 0] = heading_cpl
             cpl_par[k, 1] = heading_cpl
-            d_face = float(p_now[k, 1, 1, 0] - p_now[k, 1, 0, 0])
-            if_rest[k, 1] = d_face
+            d_face = float(p_now[k, _L.PT_ANTI_CLIMBER, 1, 0] - p_now[k, _L.PT_ANTI_CLIMBER, 0, 0])
+            if_rest[k, _L.R_AC_FACES] = d_face
             gap = d_face - 2.0 * dev.anti_climber.protrusion
             if gap < 0:
                 raise ValueError(f"anti-climber faces overlap at t = 0 (gap {gap:.3f} m)")
@@ -577,22 +578,21 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
             ac[_dev.AP_DS] *= 2.0  # twice the stroke at the same steady force
             ac_par[k] = ac
         else:
-            if_rest[k, 0] = dist
+            if_rest[k, _L.R_COUPLER] = dist
             cpl_par[k, 0] = mid_cpl
             cpl_par[k, 0, _dev.CP_BIMP] = float(imperfection.choice((-1.0, 1.0)))
             cpl_par[k, 1] = cpl_par[k, 0]
         # the bar's angles against both carbodies at t = 0 (the swing springs start unloaded)
-        dbar = p_now[k, 0, 1] - p_now[k, 0, 0]
+        dbar = p_now[k, _L.PT_COUPLER, 1] - p_now[k, _L.PT_COUPLER, 0]
         th_bar = math.atan2(dbar[2], dbar[0])
         ph_bar = math.atan2(dbar[1], dbar[0])
         ia, ib = itf.car_a, itf.car_b
         pitch, yaw = dof_index("cb", "pitch"), dof_index("cb", "yaw")
-        if_rest[k, 4] = th_bar + cars[ia].heading * x0[ia, pitch]
-        if_rest[k, 5] = th_bar + cars[ib].heading * x0[ib, pitch]
-        if_rest[k, 6] = ph_bar - x0[ia, yaw]
-        if_rest[k, 7] = ph_bar - x0[ib, yaw]
-        if_rest[k, 2] = float(p_now[k, 2, 1, 0] - p_now[k, 2, 0, 0])
-        if_rest[k, 3] = sec_cz  # height of the end points: the car-end force acts at the overlap's centroid
+        if_rest[k, _L.R_BAR_ANGLES:_L.R_BAR_ANGLES + 4] = (th_bar + cars[ia].heading * x0[ia, pitch],
+                                                         th_bar + cars[ib].heading * x0[ib, pitch],
+                                                         ph_bar - x0[ia, yaw], ph_bar - x0[ib, yaw])
+        if_rest[k, _L.R_END_GAP] = float(p_now[k, _L.PT_END, 1, 0] - p_now[k, _L.PT_END, 0, 0])
+        if_rest[k, _L.R_END_HEIGHT] = sec_cz  # height of the end points: the car-end force acts at the overlap's centroid
         ce_par[k] = ce.params
         ce_par[k, _dev.EP_DAMP] = _ends.contact_damping(
             config.car_ends.contact_damping_ratio, *(config.car_types[cars[ci].car_type].carbody.mass
@@ -674,12 +674,15 @@ def _pack_settings(config: Config, fx: _FixedPart, stop_rows, itf: _InterfacePar
     # body trips the runaway check (the x DOFs carry every body's mass)
     sim[_L.S_KE_CAP] = (DIVERGED_ENERGY * ke0
                         + GRAVITY * RUNAWAY_DISPLACEMENT * float(np.sum(mass[:, _L.DOF_X:_L.DOF_Y])))
+    veh_cols, veh_ncols = fx.veh_cols
     packed = Packed(
-        heading, mass, free, K, C, *fx.veh_cols, f_const, u_ref, ws_s, ws_table,
-        wr_geometry, wr_grid, wr_params,
-        tr_Ys, tr_YsT, tr_omega2, tr_par, float(tm.length), float(math.sqrt(2.0 / (tm.rail_mass * tm.length))),
-        stop_G, stop_cols, stop_count, stop_e0, stop_par, float(stops.stiffness),
-        if_cars, if_kind, if_r, if_p0, if_rest, cpl_par, ac_par, ce_par, ce_poly, ce_nv, sim,
+        heading=heading, mass=mass, free=free, K=K, C=C, veh_cols=veh_cols, veh_ncols=veh_ncols, f_const=f_const,
+        u_ref=u_ref, ws_s=ws_s, ws_table=ws_table, wr_geometry=wr_geometry, wr_grid=wr_grid, wr_params=wr_params,
+        tr_Ys=tr_Ys, tr_YsT=tr_YsT, tr_omega2=tr_omega2, tr_par=tr_par, tr_len=float(tm.length),
+        tr_amp=float(math.sqrt(2.0 / (tm.rail_mass * tm.length))), stop_G=stop_G, stop_cols=stop_cols,
+        stop_ncols=stop_count, stop_e0=stop_e0, stop_par=stop_par, stop_k=float(stops.stiffness), if_cars=if_cars,
+        if_kind=if_kind, if_r=if_r, if_p0=if_p0, if_rest=if_rest, cpl_par=cpl_par, ac_par=ac_par, ce_par=ce_par,
+        ce_poly=ce_poly, ce_nv=ce_nv, sim=sim,
     )
     info = PackInfo(
         layout=layout,
