@@ -546,19 +546,35 @@ def config_hash(config) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:12]
 
 
+#: what sets a study's numbers, relative to the package: the compiled core, the builders and the
+#: result side, the schema, the metrics and simulate(); a change anywhere else (plots, the CLI,
+#: the env, docstrings of other modules) leaves committed results valid
+FINGERPRINTED = ("core", "model", "config", "metrics.py", "simulation.py")
+
+
 @functools.lru_cache(maxsize=1)
 def model_fingerprint() -> str:
-    """Short hash of this package's code and of the NumPy and Numba versions: a study row (CSV or
-    storage) computed by other code is not reused, however equal its config (a model change
-    changes results without changing any config value)."""
+    """Short hash of the code that sets the numbers (:data:`FINGERPRINTED`), the shipped configs
+    and the NumPy and Numba versions: a study row (CSV or storage) computed by other code is not
+    reused, however equal its config (a model change changes results without changing any config
+    value)."""
     import numba
     import numpy
 
+    from .config.loader import named_config_path, named_configs
+
     root = Path(__file__).resolve().parent
     h = hashlib.sha1(f"numpy {numpy.__version__} numba {numba.__version__}".encode())
-    for path in sorted(root.rglob("*.py")):
+    files = []
+    for part in FINGERPRINTED:
+        p = root / part
+        files += sorted(p.rglob("*.py")) if p.is_dir() else [p]
+    for path in files:
         h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
+    for name in named_configs():
+        h.update(name.encode())
+        h.update(named_config_path(name).read_bytes())
     return h.hexdigest()[:12]
 
 
