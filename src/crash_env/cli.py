@@ -108,6 +108,14 @@ def _add_study_parsers(sub) -> None:
     p.add_argument("--figures", action="store_true", help="redraw the study figures from the CSVs")
 
 
+def _compile_notice() -> None:
+    """Say on stderr that the first run compiles the kernels, where it will."""
+    from .simulation import COMPILE_NOTICE, kernels_cached
+
+    if kernels_cached() is False:
+        print(COMPILE_NOTICE, file=sys.stderr, flush=True)
+
+
 def _cmd_study(args) -> int:
     from .studies import StudyError, run_study
 
@@ -115,6 +123,7 @@ def _cmd_study(args) -> int:
         raise _UsageError(f"--workers = {args.workers}: must be >= 1")
     _check_out_dir(args.out)
     modes = None if args.modes is None else tuple(m.strip() for m in args.modes.split(","))
+    _compile_notice()
     try:
         summary = run_study(args.name, args.config, out=args.out, workers=args.workers, storage=args.storage,
                             modes=modes, overrides=args.overrides or None, plots=not args.no_plots,
@@ -225,7 +234,10 @@ def _cmd_simulate(args) -> int:
 
             require_matplotlib("crash-env simulate --out (its plots; --no-plots writes the results only)")
     config = _load(args)
-    result = simulate(config, progress=not args.no_progress and sys.stderr.isatty())
+    progress = not args.no_progress and sys.stderr.isatty()
+    if not progress:  # with progress, simulate() says it itself
+        _compile_notice()
+    result = simulate(config, progress=progress)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2, allow_nan=False))
     else:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 import threading
 import time
 import warnings
@@ -488,6 +489,8 @@ def simulate(config_or_path, overrides=None, *, progress: bool = False, check: b
             raise TypeError(f"{name} = {flag!r}: must be True or False")
     config = _as_config(config_or_path, overrides)
     packed, info = prepare(config)
+    if progress and kernels_cached() is False:
+        print(COMPILE_NOTICE, file=sys.stderr, flush=True)
     x, v, ist, hist, acc, lift, inf = _buffers(packed, info)
     t0 = time.perf_counter()
     try:
@@ -505,6 +508,21 @@ def simulate(config_or_path, overrides=None, *, progress: bool = False, check: b
     if check and not result.ok:
         raise SimulationError(result)
     return result
+
+
+#: what a first run on a fresh install says before it compiles (benchmarks/results.json,
+#: startup.cold_cache: 52 s on the 2-core reference machine)
+COMPILE_NOTICE = ("crash_env: compiling the simulation kernels for this machine, once (about a minute on 2 cores; "
+                  "later runs load them from the cache in about 2 s)")
+
+
+def kernels_cached() -> bool | None:
+    """Whether the compiled time loop is in Numba's on-disk cache for this source (True), must be
+    compiled on its first call (False), or cannot be told (None: a Numba without that cache)."""
+    try:
+        return bool(_sim.run._cache._cache_file._load_index())
+    except Exception:  # noqa: BLE001 - Numba internals: no answer rather than a wrong one
+        return None
 
 
 def _arithmetic_failure(result: SimResult, exc: ArithmeticError) -> SimResult:

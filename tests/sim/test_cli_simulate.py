@@ -140,3 +140,25 @@ def test_help_lists_simulate(capsys):
     out = capsys.readouterr().out
     assert "simulate" in out and "modes" in out and "plot" in out
     assert sys.modules["crash_env.cli"].build_parser().parse_args(["simulate", "x.yaml"]).command == "simulate"
+
+
+def test_a_cold_kernel_cache_is_announced(tmp_path, monkeypatch, capsys):
+    """A fresh install compiles the time loop on its first run (about a minute): the CLI says so
+    before it starts, and only then."""
+    import os
+    import subprocess
+    import sys
+
+    from crash_env import cli
+    from crash_env import simulation as sim
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "empty-cache")}
+    out = subprocess.run([sys.executable, "-c", "from crash_env.simulation import kernels_cached; print(kernels_cached())"],
+                         env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+    monkeypatch.setattr(sim, "kernels_cached", lambda: False)
+    cli._compile_notice()
+    assert "compiling the simulation kernels" in capsys.readouterr().err
+    monkeypatch.setattr(sim, "kernels_cached", lambda: True)
+    cli._compile_notice()
+    assert capsys.readouterr().err == ""
