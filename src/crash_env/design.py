@@ -69,7 +69,7 @@ from typing import Any
 
 import numpy as np
 
-from .config.base import closest
+from .config.base import closest, did_you_mean
 from .config.devices import shear_force_for  # the one rule for the shearing force
 from .config.loader import yaml_load
 
@@ -450,8 +450,7 @@ class DesignSpace:
         problems, out, notes = [], {}, []
         for name, value in design.items():
             if name not in known:
-                near = closest(name, known)
-                hint = f"; did you mean {near!r}?" if near else ""
+                hint = did_you_mean(name, known)
                 problems.append(f"{name!r}: not a variable of design space {self.name!r} "
                                 f"(variables: {sorted(known)}){hint}")
         for v in self.variables:
@@ -551,9 +550,8 @@ def _variable_from_mapping(name: str, spec: Any) -> tuple[Variable | None, list[
     problems = []
     for k in spec:
         if k not in _VARIABLE_FIELDS:
-            near = closest(k, _VARIABLE_FIELDS)
-            problems.append(f"variables.{name}.{k}: unknown field" + (f"; did you mean {near!r}?" if near else
-                                                                       f"; fields: {sorted(_VARIABLE_FIELDS)}"))
+            problems.append(f"variables.{name}.{k}: unknown field"
+                            + did_you_mean(k, _VARIABLE_FIELDS, f"; fields: {sorted(_VARIABLE_FIELDS)}"))
     builtin = BUILTIN_VARIABLES.get(name)
     if builtin is not None:
         for k in ("key", "hard", "recommended", "unit"):
@@ -632,9 +630,8 @@ def design_space(spec: "str | os.PathLike | Mapping | DesignSpace" = "table4") -
     if isinstance(spec, (str, os.PathLike)):
         path = Path(spec)
         if not path.is_file():
-            near = closest(str(spec), BUILTIN_SPACES)
             raise DesignError([f"design space {str(spec)!r}: neither a built-in space ({sorted(BUILTIN_SPACES)}) "
-                               f"nor an existing YAML file" + (f"; did you mean {near!r}?" if near else "")],
+                               f"nor an existing YAML file" + did_you_mean(str(spec), BUILTIN_SPACES)],
                               "design space")
         with open(path, encoding="utf-8") as fh:
             spec = yaml_load(fh)
@@ -647,12 +644,10 @@ def design_space(spec: "str | os.PathLike | Mapping | DesignSpace" = "table4") -
     problems = []
     for k in spec:
         if k not in _SPACE_FIELDS:
-            near = closest(k, _SPACE_FIELDS)
-            problems.append(f"{k}: unknown field" + (f"; did you mean {near!r}?" if near else f"; fields: {sorted(_SPACE_FIELDS)}"))
+            problems.append(f"{k}: unknown field" + did_you_mean(k, _SPACE_FIELDS, f"; fields: {sorted(_SPACE_FIELDS)}"))
     base = spec.get("base", "free")
     if base not in BUILTIN_SPACES:
-        near = closest(str(base), BUILTIN_SPACES)
-        problems.append(f"base = {base!r}: must be one of {sorted(BUILTIN_SPACES)}" + (f"; did you mean {near!r}?" if near else ""))
+        problems.append(f"base = {base!r}: must be one of {sorted(BUILTIN_SPACES)}" + did_you_mean(str(base), BUILTIN_SPACES))
         base = "free"
     names, energy = BUILTIN_SPACES[base]
     if "energy" in spec:

@@ -12,7 +12,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .config import Config, ConfigError, load_config, resolve_config
-from .config.base import closest
+from .config.base import did_you_mean
 from .design import DesignSpace, design_space
 from .benchmark import CONDITIONS, DEFAULT_FAILURE_TCSS, PENALTIES, Problem, constraint_values, failure_penalty, problem
 
@@ -165,9 +165,8 @@ class EnvSetup:
         problems = []
         for name, r in given.items():
             if name not in CONTEXT:
-                near = closest(name, CONTEXT)
                 problems.append(f"scenario_ranges.{name}: not a context variable ({list(CONTEXT)})"
-                                + (f"; did you mean {near!r}?" if near else ""))
+                                + did_you_mean(name, CONTEXT))
                 continue
             if isinstance(r, (int, float)) and not isinstance(r, bool):
                 r = (r, r)
@@ -199,9 +198,8 @@ class EnvSetup:
         out, problems = dict(self.fixed), []
         for name, x in given.items():
             if name not in CONTEXT:
-                near = closest(name, CONTEXT)
                 problems.append(f"options['scenario'].{name}: not a context variable ({list(CONTEXT)})"
-                                + (f"; did you mean {near!r}?" if near else ""))
+                                + did_you_mean(name, CONTEXT))
                 continue
             lo, hi = CONTEXT[name][2]
             if not (isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and lo <= x <= hi):

@@ -207,10 +207,9 @@ class History:
         try:
             return self.series[name]
         except KeyError:
-            from .config.base import closest
+            from .config.base import did_you_mean
 
-            near = closest(name, self.series)
-            hint = f"; did you mean {near!r}?" if near else ""
+            hint = did_you_mean(name, self.series)
             raise KeyError(f"no history series {name!r}{hint}") from None
 
     def names(self) -> list[str]:
@@ -323,8 +322,8 @@ class SimResult:
                          f"{i.acceleration / GRAVITY:>9.2f} g{v.indices[0]:>9.2f}{v.indices[1]:>9.2f}"
                          f"{v.indices[2]:>9.2f}{v.vss:>8.3f}  {i.acceleration_signed / GRAVITY:>9.2f} g"
                          f"{i.mean_deceleration / GRAVITY:>6.2f} g{i.survival_space * 1e3:>8.1f} mm{mark}")
-        lines.append(f"  (decel 30 ms: the same 30 ms mean with its sign, deceleration positive, a push forward "
-                     f"negative; pulse: mean deceleration over the collision pulse)")
+        lines.append("  (decel 30 ms: the same 30 ms mean with its sign, deceleration positive, a push forward "
+                     "negative; pulse: mean deceleration over the collision pulse)")
         if self.interface_results:
             lines.append("")
             lines.append(f"  {'interface':<18}{'override motion':>16}{'a-c overlap':>13}   coupler")

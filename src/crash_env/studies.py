@@ -357,10 +357,9 @@ def study_names(name: str) -> tuple[str, ...]:
     if name == "all":
         return PAPER_STUDIES
     if name not in STUDIES:
-        from .config.base import closest
+        from .config.base import did_you_mean
 
-        near = closest(name, list(STUDIES) + ["all"])
-        hint = f"; did you mean {near!r}?" if near else ""
+        hint = did_you_mean(name, list(STUDIES) + ["all"])
         raise StudyError(f"study {name!r}: unknown{hint} (known: {', '.join(list(STUDIES) + ['all'])})")
     return (name,)
 

@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 __all__ = [
     "closest",
+    "did_you_mean",
     "Section",
     "field",
     "Finite",
@@ -53,3 +54,11 @@ def closest(name: str, options: Iterable) -> str | None:
     """The option nearest to a mistyped ``name`` (for "did you mean ...?"), or None."""
     near = difflib.get_close_matches(str(name), [str(o) for o in options], n=1)
     return near[0] if near else None
+
+
+
+def did_you_mean(name: str, options, otherwise: str = "") -> str:
+    """The "; did you mean 'x'?" tail of an error about a mistyped ``name`` (the option nearest to
+    it, :func:`closest`), or ``otherwise`` when none is near."""
+    near = closest(name, options)
+    return f"; did you mean {near!r}?" if near else otherwise

@@ -265,10 +265,9 @@ def _read_yaml(path: Path, _seen: tuple = ()) -> dict:
         hint = (f"; the named configs {names} work from any directory (e.g. config={names[0]!r})"
                 if names else "")
         if names and _is_bare_name(str(path)):
-            from .base import closest
+            from .base import did_you_mean
 
-            near = closest(str(path), names)
-            hint = f"; nor is it a named config ({names}{f'; did you mean {near!r}?' if near else ''})"
+            hint = f"; nor is it a named config ({names}{did_you_mean(str(path), names)})"
         raise ConfigError([f"config file {str(path)!r} does not exist{where}{hint}"])
     try:
         with open(path, encoding="utf-8") as fh:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pydantic import model_validator
 
-from .base import Section, closest, field
+from .base import Section, did_you_mean, field
 from .devices import CarEnds, Devices
 from .scenario import Integration, Scenario, TCSSSettings, Verdicts
 from .track import Track
@@ -15,8 +15,7 @@ __all__ = ["Config"]
 
 
 def _did_you_mean(name: str, options) -> str:
-    near = closest(name, options)
-    return f"; did you mean {near!r}?" if near else f"; known: {', '.join(sorted(options))}"
+    return did_you_mean(name, options, f"; known: {', '.join(sorted(options))}")
 
 
 class Config(Section):

@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 
 from ..config import Config
-from ..config.base import closest
+from ..config.base import did_you_mean
 from ..core.layout import BODIES, DOF_NAMES, N_DOF, N_RIGID, dof_index  # the DOF layout (Eq. 3) is core.layout's
 
 __all__ = [
@@ -243,8 +243,7 @@ class VehicleMatrices:
         try:
             return self.dofs.index(name)
         except ValueError:
-            near = closest(name, self.dofs)
-            hint = f"; did you mean {near!r}?" if near else ""
+            hint = did_you_mean(name, self.dofs)
             raise KeyError(f"no DOF named {name!r}{hint}") from None
 
     @property
@@ -266,8 +265,7 @@ def vehicle_matrices(config: Config, car: int | str = 0) -> VehicleMatrices:
     """
     if isinstance(car, str):
         if car not in config.car_types:
-            near = closest(car, config.car_types)
-            hint = f"; did you mean {near!r}?" if near else ""
+            hint = did_you_mean(car, config.car_types)
             raise KeyError(f"car = {car!r}: no such car type{hint}")
         car_type = car
     else:
