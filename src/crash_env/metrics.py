@@ -167,8 +167,8 @@ def car_end_crush(approach, interface_cars, n_cars: int, reading: str = "per_veh
     vehicle's end takes its own share of the approach (half each for two ends of the same type and
     force law, as at every interface of this model: cab-cab at the heading interface,
     intermediate-intermediate inside a trainset); the two shares of an interface sum to its
-    approach. ``reading="approach"``: each end reports the pair's whole approach (the reading
-    before issue 13; what a model that lumps both ends into one crush zone would call the crush).
+    approach. ``reading="approach"``: each end reports the pair's whole approach (what a model
+    that lumps both ends into one crush zone would call the crush).
 
     Returns (per_end (ni, 2), per_vehicle (n_cars,)); a vehicle's crush is the larger of its
     two ends' (0 for a vehicle with no end in contact).

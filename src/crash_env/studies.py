@@ -61,7 +61,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from .files import atomic_write_bytes
-from .metrics import VSS_WEIGHTS
+from .metrics import VSS_WEIGHTS, train_collision_state_score
 from .storage import open_storage
 
 __all__ = ["Case", "Study", "STUDIES", "PAPER_STUDIES", "SENSITIVITY", "MODES", "study_cases",
@@ -427,8 +427,8 @@ def case_row(case: Case, result, config_name: str, config_hash: str, *,
     if result.tcss is not None:
         row["tcss"] = _f(result.tcss)
         # both readings of tcss.vehicles side by side (the config's own is ``tcss``)
-        row["tcss_both"] = _f(10.0 + sum(v.vss for v in result.vehicles))
-        row["tcss_moving"] = _f(10.0 + sum(v.vss for v in result.vehicles if v.side == "moving"))
+        row["tcss_both"] = _f(train_collision_state_score([v.vss for v in result.vehicles]))
+        row["tcss_moving"] = _f(train_collision_state_score([v.vss for v in result.vehicles if v.side == "moving"]))
         for j, (k, _) in enumerate(TCSS_TERMS):
             row[k] = _f(sum(VSS_WEIGHTS[j] * v.indices[j] for v in summed))
     row["sum_wheel_lift_m"] = _f(sum(v.indicators.wheel_lift for v in summed))

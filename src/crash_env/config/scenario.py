@@ -27,7 +27,7 @@ class Scenario(Section):
     attitude: Literal["lead", "carbody", "trainset"] = field(
         "", "reading of carbody_pitch and carbody_yaw. lead (default): the lead carbody alone turns about its "
         "own CG, the attitude the colliding end meets, one kink of the A1-A2 joint (its rear end-plane distance "
-        "x angle); carbody: every moving carbody turns about its own CG (as before issue 13: kinks every joint "
+        "x angle); carbody: every moving carbody turns about its own CG (kinks every joint "
         "by the sum of the two end distances x angle, 25 mm per mrad on the paper trains); trainset: the whole "
         "trainset turns as one rigid body about the lead carbody's CG (no kinks; a following carbody is raised "
         "by pitch x distance and shifted by yaw x distance from that CG, 77.5 mm per mrad at A4 of the paper trains, "
@@ -86,8 +86,8 @@ class TCSSSettings(Section):
     crush_reading: Literal["per_vehicle", "approach"] = field(
         "", "car-end crush indicator of a vehicle: per_vehicle (default): its own end's deformation (two ends in "
         "contact are in series and carry the same force; ends of the same type and law each take half the pair's "
-        "approach); approach: the pair's whole approach for both vehicles (the reading before issue 13, which "
-        "counts one crush twice)",
+        "approach); approach: the pair's whole approach for both vehicles (as a model that lumps both ends into "
+        "one crush zone reads it: one crush counted twice)",
         default="per_vehicle",
     )
 

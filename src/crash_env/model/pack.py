@@ -109,11 +109,6 @@ def _vehicle_key(config: Config, car_type: str) -> str:
                        config.bogie_types[ct.rear_bogie].model_dump(mode="json"))
 
 
-def _vehicle_omega(config: Config, vm) -> float:
-    return _caches.cached(_caches.EIG, _vehicle_key(config, vm.car_type),
-                          lambda: math.sqrt(max(eigh(vm.K, vm.M, eigvals_only=True).max(), 0.0)))
-
-
 def _offsets(nk: int, nsl: int) -> tuple[int, int, int]:
     """(start of the vertical track, start of the lateral track, n_state): core.layout's state."""
     ov, nt, ns = _L.track_offsets(nk, nsl)

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..config import Config
 from ..config.base import did_you_mean
-from ..core.layout import BODIES, DOF_NAMES, N_DOF, N_RIGID, dof_index  # the DOF layout (Eq. 3) is core.layout's
+from ..core.layout import BODIES, DOF_NAMES, N_DOF, dof_index  # the DOF layout (Eq. 3) is core.layout's
 
 __all__ = [
     "BODIES",
@@ -41,9 +41,6 @@ __all__ = [
     "car_geometry",
     "dof_index",
 ]
-
-_ALL = BODIES
-_RIGID = BODIES[:N_RIGID]
 
 
 Axis = Literal["x", "y", "z", "roll"]
