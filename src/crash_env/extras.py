@@ -24,6 +24,7 @@ EXTRAS = {
     "plotly": "analysis",
     "tensorboard": "analysis",
     "optuna_dashboard": "analysis",
+    "SALib": "uncertainty",
 }
 
 

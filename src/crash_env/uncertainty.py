@@ -1,0 +1,211 @@
+"""Global sensitivity over uncertain inputs: Morris screening and Sobol' indices through SALib.
+
+The machinery of issue 24's uncertainty study, independent of what the model is: a list of
+:class:`UncertainInput` (a name, a range, a distribution), a model that maps a sample of physical
+values ``(n, d)`` to outputs ``(n,)`` or ``(n, k)``, and SALib's samplers and estimators (Saltelli's
+extension of Sobol' sequences with the Jansen / Saltelli estimators and bootstrap confidence
+intervals; Morris' elementary effects) - none of them written here.
+
+``config_model`` makes such a model of a crash_env config: each sample row becomes one config
+(the inputs are dotted config paths) and the batch runs in one compiled call
+(:func:`crash_env.simulation.simulate_batch`); a run without a TCSS gives ``failure`` (NaN by
+default, which the estimators refuse: pass a number, or read a failure indicator instead).
+
+SALib comes with the ``[uncertainty]`` extra.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from .extras import require
+
+__all__ = ["UncertainInput", "SobolResult", "MorrisResult", "sobol_indices", "morris_screening", "config_model",
+           "DISTRIBUTIONS"]
+
+#: how an input's range is sampled: uniform in the value, or uniform in its logarithm (a
+#: stiffness known to an order of magnitude)
+DISTRIBUTIONS = ("uniform", "loguniform")
+
+
+@dataclass(frozen=True)
+class UncertainInput:
+    """One uncertain input: ``name`` (for a config model, its dotted path), ``low`` <= ``high``,
+    sampled by ``distribution`` (:data:`DISTRIBUTIONS`); ``why`` says where the range comes from."""
+
+    name: str
+    low: float
+    high: float
+    distribution: str = "uniform"
+    why: str = ""
+
+    def __post_init__(self):
+        problems = []
+        if not isinstance(self.name, str) or not self.name:
+            problems.append(f"name = {self.name!r}: must be a non-empty string")
+        for k in ("low", "high"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                problems.append(f"{self.name}.{k} = {v!r}: must be a finite number")
+        if not problems and not self.low < self.high:
+            problems.append(f"{self.name}: low < high must hold, but got (low={self.low:g}, high={self.high:g})")
+        if self.distribution not in DISTRIBUTIONS:
+            problems.append(f"{self.name}.distribution = {self.distribution!r}: must be one of {list(DISTRIBUTIONS)}")
+        elif self.distribution == "loguniform" and not problems and self.low <= 0:
+            problems.append(f"{self.name}: a loguniform range needs low > 0, got low = {self.low:g}")
+        if problems:
+            raise ValueError("; ".join(problems))
+
+    def to_unit(self) -> tuple[float, float]:
+        """The range SALib samples: the value, or its natural logarithm."""
+        if self.distribution == "loguniform":
+            return math.log(self.low), math.log(self.high)
+        return float(self.low), float(self.high)
+
+    def from_unit(self, u: np.ndarray) -> np.ndarray:
+        return np.exp(u) if self.distribution == "loguniform" else u
+
+
+def _problem(inputs: Sequence[UncertainInput]) -> dict:
+    if not inputs:
+        raise ValueError("inputs: at least one uncertain input is needed")
+    names = [i.name for i in inputs]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"inputs: duplicate names {dup}")
+    return {"num_vars": len(inputs), "names": names, "bounds": [list(i.to_unit()) for i in inputs]}
+
+
+def _values(inputs: Sequence[UncertainInput], unit: np.ndarray) -> np.ndarray:
+    return np.column_stack([inp.from_unit(unit[:, j]) for j, inp in enumerate(inputs)])
+
+
+def _outputs(model, X: np.ndarray) -> np.ndarray:
+    Y = np.asarray(model(X), dtype=float)
+    if Y.ndim == 1:
+        Y = Y[:, None]
+    if Y.shape[0] != X.shape[0]:
+        raise ValueError(f"the model returned {Y.shape[0]} outputs for {X.shape[0]} sample rows")
+    if not np.all(np.isfinite(Y)):
+        bad = int(np.sum(~np.all(np.isfinite(Y), axis=1)))
+        raise ValueError(f"the model returned non-finite outputs for {bad} of {X.shape[0]} sample rows (a failed run "
+                         "has no TCSS: give config_model a finite failure value or study a failure indicator)")
+    return Y
+
+
+@dataclass(frozen=True)
+class SobolResult:
+    """First-order (S1) and total (ST) Sobol' indices per input and output, with the half-widths of
+    their bootstrap confidence intervals (SALib's ``*_conf`` at ``conf_level``)."""
+
+    names: tuple[str, ...]
+    outputs: tuple[str, ...]
+    S1: np.ndarray  #: (k outputs, d inputs)
+    S1_conf: np.ndarray
+    ST: np.ndarray
+    ST_conf: np.ndarray
+    n_runs: int
+    conf_level: float
+    X: np.ndarray = field(repr=False)  #: the sample, physical values (n_runs, d)
+    Y: np.ndarray = field(repr=False)  #: the outputs (n_runs, k)
+
+    def ranked(self, output: int = 0) -> list[tuple[str, float, float]]:
+        """(name, ST, its half-width), largest total index first."""
+        order = np.argsort(-self.ST[output], kind="stable")
+        return [(self.names[j], float(self.ST[output, j]), float(self.ST_conf[output, j])) for j in order]
+
+
+def sobol_indices(model: Callable[[np.ndarray], Any], inputs: Sequence[UncertainInput], *, n: int = 512,
+                  seed: int = 0, outputs: Sequence[str] | None = None, conf_level: float = 0.95,
+                  num_resamples: int = 1000) -> SobolResult:
+    """Sobol' indices of ``model`` over ``inputs``: SALib's Saltelli sample of ``n`` base points
+    (``n`` (d + 2) ... ``n`` (2 d + 2) runs; ``n`` a power of 2) and its estimator with bootstrap
+    intervals. ``model(X)``: physical values (rows, d) -> outputs (rows,) or (rows, k). A seed gives
+    the same sample and the same intervals, bit for bit."""
+    require("SALib", "crash_env.uncertainty.sobol_indices")
+    from SALib.analyze import sobol as sobol_analyze
+    from SALib.sample import sobol as sobol_sample
+
+    if isinstance(n, bool) or not isinstance(n, int) or n < 2 or n & (n - 1):
+        raise ValueError(f"n = {n!r}: must be a power of 2, at least 2 (Sobol' sequences)")
+    problem = _problem(inputs)
+    unit = sobol_sample.sample(problem, n, calc_second_order=False, seed=seed)
+    X = _values(inputs, unit)
+    Y = _outputs(model, X)
+    names_out = tuple(outputs) if outputs is not None else tuple(f"y{j}" for j in range(Y.shape[1]))
+    if len(names_out) != Y.shape[1]:
+        raise ValueError(f"outputs = {list(names_out)}: the model returned {Y.shape[1]} outputs")
+    rows = [sobol_analyze.analyze(problem, Y[:, j], calc_second_order=False, conf_level=conf_level,
+                                  num_resamples=num_resamples, seed=seed) for j in range(Y.shape[1])]
+    stack = {k: np.array([r[k] for r in rows]) for k in ("S1", "S1_conf", "ST", "ST_conf")}
+    return SobolResult(tuple(problem["names"]), names_out, stack["S1"], stack["S1_conf"], stack["ST"],
+                       stack["ST_conf"], int(X.shape[0]), conf_level, X, Y)
+
+
+@dataclass(frozen=True)
+class MorrisResult:
+    """Morris screening: mu* (mean absolute elementary effect), its confidence half-width and
+    sigma (their spread: interactions or non-linearity) per input and output."""
+
+    names: tuple[str, ...]
+    outputs: tuple[str, ...]
+    mu_star: np.ndarray  #: (k, d)
+    mu_star_conf: np.ndarray
+    sigma: np.ndarray
+    n_runs: int
+
+    def influential(self, output: int = 0, fraction: float = 0.1) -> list[str]:
+        """Inputs whose mu* is at least ``fraction`` of the largest: the ones to take on to Sobol'."""
+        top = float(np.max(self.mu_star[output]))
+        return [n for n, m in zip(self.names, self.mu_star[output]) if top > 0 and m >= fraction * top]
+
+
+def morris_screening(model: Callable[[np.ndarray], Any], inputs: Sequence[UncertainInput], *,
+                     trajectories: int = 20, levels: int = 4, seed: int = 0,
+                     outputs: Sequence[str] | None = None) -> MorrisResult:
+    """Morris elementary effects over ``inputs``: ``trajectories`` (d + 1) runs, SALib's sampler
+    and estimator; effects are taken in the sampled space (the logarithm of a loguniform input)."""
+    require("SALib", "crash_env.uncertainty.morris_screening")
+    from SALib.analyze import morris as morris_analyze
+    from SALib.sample import morris as morris_sample
+
+    problem = _problem(inputs)
+    unit = morris_sample.sample(problem, trajectories, num_levels=levels, seed=seed)
+    X = _values(inputs, unit)
+    Y = _outputs(model, X)
+    names_out = tuple(outputs) if outputs is not None else tuple(f"y{j}" for j in range(Y.shape[1]))
+    rows = [morris_analyze.analyze(problem, unit, Y[:, j], num_levels=levels, seed=seed) for j in range(Y.shape[1])]
+    return MorrisResult(tuple(problem["names"]), names_out, np.array([r["mu_star"] for r in rows]),
+                        np.array([r["mu_star_conf"] for r in rows]), np.array([r["sigma"] for r in rows]),
+                        int(X.shape[0]))
+
+
+def config_model(config, inputs: Sequence[UncertainInput], reading: Callable | None = None, *,
+                 failure: float = float("nan"), fixed: Mapping[str, Any] | None = None,
+                 threads: int | None = None) -> Callable[[np.ndarray], np.ndarray]:
+    """A model of ``config`` for :func:`sobol_indices` / :func:`morris_screening`: every sample
+    row sets the inputs (dotted config paths) over ``fixed`` overrides, the rows run as one batch,
+    and ``reading(result)`` (default: the TCSS) gives the output, ``failure`` for a run without
+    one. Bad paths or values are refused before anything runs (the config's own validation)."""
+    from .config import load_config
+    from .simulation import simulate_batch
+
+    base = load_config(config, dict(fixed or {}))
+    names = [i.name for i in inputs]
+    load_config(base, {n: float(i.low) for n, i in zip(names, inputs)})  # refuse a bad path or range now
+    load_config(base, {n: float(i.high) for n, i in zip(names, inputs)})
+
+    def read(r) -> float:
+        if reading is not None:
+            return float(reading(r))
+        return float(r.tcss) if r.tcss is not None else float(failure)
+
+    def model(X: np.ndarray) -> np.ndarray:
+        cfgs = [load_config(base, {n: float(v) for n, v in zip(names, row)}) for row in X]
+        return np.array([read(r) for r in simulate_batch(cfgs, threads=threads)])
+
+    return model
