@@ -48,7 +48,7 @@ SECTIONS = {
 }
 DEFAULT_TRAINING = {"total_timesteps": 4096, "n_envs": 8, "seed": 0, "eval_freq": 0, "n_eval_episodes": 1,
                     "checkpoint_freq": 0, "progress_bar": True}
-#: reward normalisation by default (VecNormalize): scored runs pay about -37 to -51 on the paper
+#: reward normalisation by default (VecNormalize): scored runs pay about -3 to -13 on the paper
 #: config, a failed one -1000; raw, a few failures dominate the value loss (see configs/agents/)
 DEFAULT_NORMALIZE = {"reward": True, "obs": False, "clip_reward": 10.0}
 

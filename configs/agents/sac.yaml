@@ -14,7 +14,7 @@ training:
   n_eval_episodes: 1
   checkpoint_freq: 1024
 normalize:               # SB3 VecNormalize over the training env (default: rewards on)
-  # Why: a scored paper run pays about -37 to -51, a failed one -failure_tcss = -1000. In a short
+  # Why: a scored paper run pays about -3 to -13, a failed one -failure_tcss = -1000. In a short
   # PPO run 3.9 % of the simulations failed (clipped actions pile up in the derailing corner),
   # ep_rew_mean fell to -110 and the value loss reached 1.7e4: the rare -1000s set the scale of
   # the value targets and the advantages. Scaling by the running std of the reward (one-step

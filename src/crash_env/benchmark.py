@@ -81,7 +81,7 @@ WORST_FACTOR = 1.5
 def failure_penalty(kind: str, failure_tcss: float, worst_tcss: float | None) -> float:
     """TCSS charged to a failed run.
 
-    - ``"fixed"``: ``failure_tcss`` (default 1000): far beyond every scored run (about 37-51 on
+    - ``"fixed"``: ``failure_tcss`` (default 1000): far beyond every scored run (about 3-13 on
       the paper config), so a failure is unmistakable, but its size dominates a learner's value
       and reward statistics (normalise rewards, as ``agents/train_sb3.py`` does by default).
     - ``"worst"``: ``1.5 x`` the worst TCSS scored so far by the caller (``worst_tcss``;

@@ -290,7 +290,7 @@ class TrainCrashEnv(gym.Env):
     ``"derailed"``: a wheel above the derailment limit; ``"override"``; ``"survival_space"``), gets a
     finite penalty, with ``info["status"]`` and
     ``info["penalised"] = True``; training never sees a NaN. ``penalty="fixed"`` (default):
-    ``-failure_tcss`` (default ``-1000``, against about -37 to -51 for scored paper runs: normalise
+    ``-failure_tcss`` (default ``-1000``, against about -3 to -13 for scored paper runs: normalise
     rewards when learning, as ``agents/train_sb3.py`` does). ``penalty="worst"``: ``-1.5 x`` the
     worst TCSS this env has scored so far (``-failure_tcss`` before the first scored run): always
     below every scored run, on the same scale, but non-stationary. ``info["constraints"]`` says how
