@@ -91,8 +91,8 @@ class VehicleIndicators:
 def signed_window_extreme(t: np.ndarray, v: np.ndarray, window: float) -> float:
     """The 30 ms mean acceleration of largest magnitude with its sign, deceleration positive:
     -(v(s + window) - v(s)) / window at the window start s where it is largest in magnitude.
-    ``v`` the velocity in the car's own heading direction [m/s]; a history no longer than the
-    window gives its whole-span mean."""
+    ``v`` the velocity in the car's trainset's sense towards the collision [m/s]; a history no
+    longer than the window gives its whole-span mean."""
     t = np.asarray(t, dtype=float)
     v = np.asarray(v, dtype=float)
     if t.size < 2:
@@ -107,8 +107,8 @@ def pulse_mean_deceleration(t: np.ndarray, v: np.ndarray, onset: float = 0.01) -
     """Mean deceleration over the collision pulse [m/s^2] (EN 15227's mean deceleration):
     -(v(t_e) - v(t_s)) / (t_e - t_s), the pulse running from the first sample where the velocity
     change v - v(0) reaches ``onset`` of its largest magnitude (t_s) to the first where it reaches
-    that largest magnitude (t_e). ``v`` in the car's own heading direction [m/s]; 0 for a car whose
-    velocity does not change."""
+    that largest magnitude (t_e). ``v`` in the car's trainset's sense towards the collision [m/s];
+    0 for a car whose velocity does not change."""
     t = np.asarray(t, dtype=float)
     v = np.asarray(v, dtype=float)
     if t.size < 2:

@@ -42,7 +42,7 @@ from .model import unpack as _unpack
 from .model.pack import PackInfo, pack
 
 __all__ = ["simulate", "simulate_batch", "SimResult", "VehicleResult", "InterfaceResult", "Verdict", "History",
-           "SimulationError", "OK_STATUSES", "VERDICT_STATUSES", "prepare"]
+           "SimulationError", "OK_STATUSES", "VERDICT_STATUSES", "FAILED_VERDICT_STATUSES", "prepare"]
 
 #: large Packed arrays a batch shares when every design has the same (see core.simulation.run_batch)
 _SHAREABLE = ("wr_geometry", "tr_Ys", "tr_YsT")
@@ -72,6 +72,12 @@ _MESSAGES = {
 #: failure statuses judged on the whole run (the compiled loop runs on; the verdict reads its
 #: indicators at the end), in the order a result reports the first that applies
 VERDICT_STATUSES = ("override", "survival_space")
+#: every failure status that is a failed EN 15227 verdict (the run was judged, not lost); derailed
+#: is the compiled loop's own
+FAILED_VERDICT_STATUSES = ("derailed",) + VERDICT_STATUSES
+
+#: how a verdict's value is printed: scale and unit (lengths in mm unless listed)
+_VERDICT_UNITS = {"deceleration": (1.0 / GRAVITY, "g")}
 
 _ENERGY_CHANNELS = _L.ENERGY_CHANNELS
 
@@ -338,10 +344,9 @@ class SimResult:
                 f"{k.replace('_', ' ')} {'pass' if v.passed else 'FAIL'}" for k, v in self.verdicts.items()))
             for k, v in self.verdicts.items():
                 if not v.passed:
-                    lines.append(f"    {k.replace('_', ' ')}: {v.value * 1e3 if k != 'deceleration' else v.value / GRAVITY:.1f}"
-                                 f" {'mm' if k != 'deceleration' else 'g'} at {v.where} (limit "
-                                 f"{v.limit * 1e3 if k != 'deceleration' else v.limit / GRAVITY:.1f}"
-                                 f" {'mm' if k != 'deceleration' else 'g'}){': ' + v.note if v.note else ''}")
+                    scale, unit = _VERDICT_UNITS.get(k, (1e3, "mm"))
+                    lines.append(f"    {k.replace('_', ' ')}: {v.value * scale:.1f} {unit} at {v.where} (limit "
+                                 f"{v.limit * scale:.1f} {unit}){': ' + v.note if v.note else ''}")
         e = self.energy
         ke = e["initial_kinetic"]
         lines.append("")
@@ -777,9 +782,10 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
 def _verdicts(status: str, vd, derail_limit: float, vehicles, itf_results) -> dict[str, Verdict]:
     """The EN 15227 criteria of a run (docs/model-notes.md, "Verdicts")."""
     def worst(items, key):
-        vals = [(key(x), x.name) for x in items]
-        vals = [(v, n) for v, n in vals if math.isfinite(v)]
-        return max(vals) if vals else (0.0, "")
+        # the largest finite value and where (the first of equals); nowhere for a value of 0
+        vals = [(key(x), x.name) for x in items if math.isfinite(key(x))]
+        value, where = max(vals, key=lambda vn: vn[0]) if vals else (0.0, "")
+        return value, where if value > 0.0 else ""
 
     lift, lift_at = worst(vehicles, lambda v: v.indicators.wheel_lift)
     derailed = status == "derailed"

@@ -66,7 +66,7 @@ from .storage import open_storage
 
 __all__ = ["Case", "Study", "STUDIES", "PAPER_STUDIES", "SENSITIVITY", "MODES", "study_cases",
            "run_study", "read_csv", "write_csv", "plot_study", "case_row", "CSV_COLUMNS", "StudyError",
-           "EN15227_SPEED", "EN15227_OFFSETS", "VERDICT_FAILURES", "en15227_assessment", "TCSS_TERMS",
+           "EN15227_SPEED", "EN15227_OFFSETS", "en15227_assessment", "TCSS_TERMS",
            "sensitivity_ranking", "FAILURE_TCSS", "PAPER_TABLE4", "STUDIES"]
 
 MODES = ("instability", "shear")
@@ -308,17 +308,15 @@ def en15227_assessment(row: Mapping) -> dict:
         checks.append({**v, "wheel_lift_ok": ok[0], "crush_ok": ok[1], "acceleration_ok": ok[2], "ok": all(ok)})
     verdicts = {k: bool(v.get("passed")) for k, v in json.loads(row.get("verdicts") or "{}").items()}
     override = not verdicts.get("override", False)  # a missing verdict fails
+    from .simulation import FAILED_VERDICT_STATUSES, OK_STATUSES
+
     status = row.get("status")
-    judged = status in ("end_time", "collision_over") or status in VERDICT_FAILURES
+    judged = status in OK_STATUSES or status in FAILED_VERDICT_STATUSES
     return {"vehicles": checks, "verdicts": verdicts, "override": override,
             "offset_change_m": row.get("heading_end_offset_change_m"),
             "offset_max_m": row.get("heading_max_end_offset_m"), "run_ok": judged,
             "passed": judged and bool(verdicts) and all(verdicts.values()) and bool(checks)
             and all(c["ok"] for c in checks)}
-
-
-#: failure statuses that are EN 15227 verdicts (the run was judged, not lost)
-VERDICT_FAILURES = ("derailed", "override", "survival_space")
 
 
 STUDIES: dict[str, Study] = {s.name: s for s in (

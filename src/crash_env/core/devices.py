@@ -654,7 +654,8 @@ def anti_climber_series(p, s, face_approach, end_approach, crush_max, dz):
     face_approach: approach of the two faces [m]; end_approach: of the end planes beyond first
     touch [m]; crush_max: the crush zone's largest deformation so far [m]; dz: vertical offset of
     the faces [m]. Out of the plate window the faces carry nothing and whatever the pair stored is
-    released; inside it they carry their overlap's share (:func:`anti_climber_overlap`). Inside it the pair's own compression is the face approach less the crush zone's
+    released. Inside it they carry their overlap's share (:func:`anti_climber_overlap`), and the
+    pair's own compression is the face approach less the crush zone's
     (plastic) deformation, at most its bottom (:func:`anti_climber_bottom`): beyond that it is a
     solid block pushing the crush zone. Returns (force [N], stack [m]: face approach beyond the
     bottom, -1e300 out of the window, compression used [m]).
