@@ -1,0 +1,104 @@
+"""Bitwise snapshot of the standard cases, to show a refactor changes no number.
+
+    python tools/bitwise.py snap BEFORE.pkl      # on the commit before
+    python tools/bitwise.py snap AFTER.pkl       # on the commit after
+    python tools/bitwise.py compare BEFORE.pkl AFTER.pkl
+
+A snapshot holds, for each case, the result's dictionary (wall time left out),
+every history series, the warnings and status, and every array of the packed
+model. ``compare`` exits with 1 at the first difference and names its path.
+"""
+from __future__ import annotations
+
+import pickle
+import sys
+import warnings
+
+import numpy as np
+
+#: (config, overrides) of the cases a refactor must leave unchanged.
+CASES = {
+    "paper": ("paper", {}),
+    "shear": ("paper", {"devices.intermediate_coupler.overload": "shear"}),
+    "small": ("small", {}),
+    "fast": ("paper", {"integration.fidelity": "fast"}),
+    "shear_yaw": ("paper", {"devices.intermediate_coupler.overload": "shear", "scenario.carbody_yaw": 0.003,
+                            "verdicts.derailment_lift_fraction": 2.0}),
+    "trainset_yaw": ("small", {"scenario.attitude": "trainset", "scenario.carbody_yaw": 0.001}),
+    "trainset_pitch": ("small", {"scenario.attitude": "trainset", "scenario.carbody_pitch": 0.002}),
+    "longitudinal_only": ("paper", {"integration.longitudinal_only": True}),
+    "en40": ("paper", {"scenario.impact_speed": 10.0, "scenario.carbody_raise": 0.04}),
+    "en40_no_carrier": ("paper", {"scenario.impact_speed": 10.0, "scenario.carbody_raise": 0.04,
+                                  "devices.heading_coupler.carrier": None}),
+    "survival": ("paper", {"integration.fidelity": "fast", "car_ends.cab.length": 0.15,
+                           "car_ends.cab.survival_stiffness": 2e7}),
+}
+
+
+def _result(r) -> dict:
+    d = r.to_dict()
+    d.pop("wall_time_s", None)
+    return {"dict": d, "t": r.history.t.copy(), "series": {k: v.copy() for k, v in r.history.series.items()},
+            "warnings": list(r.warnings), "status": r.status, "tcss": r.tcss}
+
+
+def snapshot() -> dict:
+    import crash_env
+    from crash_env.model.pack import pack
+
+    warnings.simplefilter("ignore")
+    out = {}
+    for name, (cfg, ov) in CASES.items():
+        config = crash_env.load_config(cfg, ov)
+        packed, _ = pack(config)
+        out[name] = {"result": _result(crash_env.simulate(config)),
+                     "packed": {f: np.asarray(getattr(packed, f)).copy() for f in packed._fields}}
+    p = crash_env.problem("paper", "extended", overrides={"integration.fidelity": "fast"})
+    designs = [p.random_design(s) for s in range(6)]
+    out["batch"] = [_result(r) for r in crash_env.evaluate_batch(designs, config=p.config, space="extended")]
+    return out
+
+
+def _equal(x, y, path: str) -> None:
+    if isinstance(x, dict):
+        if x.keys() != y.keys():
+            raise AssertionError(f"{path}: keys differ: {sorted(set(x) ^ set(y))}")
+        for k in x:
+            _equal(x[k], y[k], f"{path}/{k}")
+    elif isinstance(x, (list, tuple)):
+        if len(x) != len(y):
+            raise AssertionError(f"{path}: length {len(x)} != {len(y)}")
+        for i, (u, v) in enumerate(zip(x, y)):
+            _equal(u, v, f"{path}[{i}]")
+    elif isinstance(x, np.ndarray):
+        if x.shape != y.shape or x.dtype != y.dtype or x.tobytes() != y.tobytes():
+            raise AssertionError(f"{path}: arrays differ (shape {x.shape}/{y.shape}, dtype {x.dtype}/{y.dtype})")
+    elif isinstance(x, float):
+        if not (x == y or (x != x and y != y)):
+            raise AssertionError(f"{path}: {x!r} != {y!r}")
+    elif x != y:
+        raise AssertionError(f"{path}: {x!r} != {y!r}")
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) == 2 and argv[0] == "snap":
+        with open(argv[1], "wb") as fh:
+            pickle.dump(snapshot(), fh)
+        print(f"snapshot of {len(CASES) + 1} cases written to {argv[1]}")
+        return 0
+    if len(argv) == 3 and argv[0] == "compare":
+        with open(argv[1], "rb") as fa, open(argv[2], "rb") as fb:
+            a, b = pickle.load(fa), pickle.load(fb)
+        try:
+            _equal(a, b, "")
+        except AssertionError as exc:
+            print(f"DIFFERENT: {exc}")
+            return 1
+        print(f"bitwise equal: {', '.join(sorted(a))}")
+        return 0
+    print(__doc__)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
