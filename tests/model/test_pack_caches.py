@@ -1,5 +1,6 @@
-"""The packer's caches: designs that share contact tables, track and vehicles share those
-arrays (the same objects, not copies), and a cached pack is the pack built from nothing."""
+"""The packer's one cache: packs that share the design-independent part (contact tables, track,
+vehicles at rest, stop rows) share its arrays (the same objects, not copies), and a pack built
+on a cached part is the pack built from nothing."""
 
 from __future__ import annotations
 
@@ -43,11 +44,13 @@ def test_the_finite_check_still_sees_a_shared_array_that_is_not_the_checked_one(
     assert not caches.known_finite(p.wr_geometry.copy())  # only the object that was checked
     bad = np.zeros(3)
     bad[1] = np.nan
-    assert not caches.known_finite(caches.shared_array({}, "k", lambda: bad))  # not finite: never marked
+    caches.mark_finite(bad)
+    assert not caches.known_finite(bad)  # not finite: never marked
 
 
-#: device values a design or a user may change: none of them may be read by the shared,
-#: design-independent part of a pack (pack._FixedPart) except the coupler lengths, which are in its key
+#: device and scenario values a design, a study or a user may change: none of them may be read by
+#: the shared, design-independent part of a pack (pack._FixedPart) but the stops and the end time,
+#: which are in its key (pack._fixed_key)
 DEVICE_CHANGES = [
     {"devices.heading_coupler.collapse_tube.force": 1.2e6, "devices.heading_coupler.collapse_tube.stroke": 1.62},
     {"devices.intermediate_coupler.overload": "shear"},
@@ -56,7 +59,16 @@ DEVICE_CHANGES = [
     {"devices.stops.secondary_vertical_clearance": 0.05, "devices.stops.stiffness": 2e8},
     {"devices.intermediate_coupler.length": 0.6},
     {"devices.heading_coupler.length": 2.0},
+    {"scenario.carbody_raise": 0.04, "scenario.impact_speed": 10.0},
+    {"scenario.carbody_pitch": 0.002, "scenario.carbody_yaw": -0.001, "scenario.attitude": "trainset"},
+    {"scenario.initial_gap": 0.05},
+    {"car_ends.cab.length": 0.3, "car_ends.friction": 0.2, "car_ends.peak_force": 2.5e6},
+    {"tcss.acceleration_window": 0.02, "verdicts.derailment_lift_fraction": 0.8},
+    {"integration.psi": 0.6, "integration.phi": 0.55},
+    {"scenario.end_time": 0.9},
 ]
+#: the changes that are in the fixed part's key: they rebuild it
+IN_KEY = ("devices.stops.", "scenario.end_time")
 
 
 @pytest.mark.parametrize("change", DEVICE_CHANGES, ids=lambda c: ",".join(k.split(".", 1)[1] for k in c))
@@ -65,8 +77,8 @@ def test_a_pack_that_reuses_the_design_independent_part_equals_a_cold_one(paper_
     design = crash_env.load_config(paper_path, change)
     pb, _ = pack(base)
     warm, warm_info = pack(design)  # the fixed part comes from the cache whenever its key matches
-    if "length" not in next(iter(change)).rsplit(".", 1)[-1]:
-        assert warm.K is pb.K and warm.f_const is pb.f_const  # shared, not rebuilt
+    shared = warm.K is pb.K and warm.wr_geometry is pb.wr_geometry and warm.stop_G is pb.stop_G
+    assert shared != any(k.startswith(IN_KEY) for k in change)  # shared, not rebuilt, unless in the key
     caches.clear_caches()
     cold, cold_info = pack(design)
     for name in cold._fields:

@@ -1,6 +1,7 @@
-"""Caches of the packer: contact tables (in memory and on disk), track factorisations and
-eigenvalue or static-approach results, keyed by the config values they depend on. Nothing here
-changes a result: a cached value is the value the builder would return."""
+"""The packer's caches: the design-independent part of a pack in memory (:data:`FIXED`, keyed by
+``pack._fixed_key``) and the contact tables on disk (a new process skips their build). The
+builders themselves are pure functions of the config. Nothing here changes a result: a cached
+value is the value the builder would return."""
 
 from __future__ import annotations
 
@@ -14,30 +15,23 @@ import numpy as np
 
 from ..files import atomic_write
 
-__all__ = ["clear_caches", "cache_dir", "cached", "key", "profile_stamp", "tables_from_disk", "shared_array",
-           "known_finite", "mark_finite", "TABLES", "TRACK", "EIG", "VEHICLES", "STATIC", "STEPS", "FIXED"]
+__all__ = ["clear_caches", "cache_dir", "cached", "key", "profile_stamp", "tables_from_disk", "known_finite",
+           "mark_finite", "FIXED"]
 
-CACHE_MAX = 256
-TABLES: dict = {}
-TRACK: dict = {}
-EIG: dict = {}
-VEHICLES: dict = {}
-STATIC: dict = {}
-STEPS: dict = {}  # stable steps by (omega, gamma, psi, phi): many per design, kept apart from EIG
-FIXED: dict = {}  # the design-independent part of a pack (pack._FixedPart), ~0.3 MB each: limit FIXED_MAX
+#: the design-independent parts of packs (pack._FixedPart) by key; the oldest goes beyond FIXED_MAX
+FIXED: dict = {}
 FIXED_MAX = 16
-#: arrays handed out by shared_array, found finite when built: id -> array (weakly held)
+#: arrays of shared pack parts found finite when built: id -> array (weakly held)
 _FINITE: "weakref.WeakValueDictionary[int, np.ndarray]" = weakref.WeakValueDictionary()
 
 
 def clear_caches() -> None:
-    """Forget the cached contact tables, track factorisations, eigenvalues, vehicle matrices,
-    cars at rest, stable steps and design-independent pack parts."""
-    for c in (TABLES, TRACK, EIG, VEHICLES, STATIC, STEPS, FIXED):
-        c.clear()
+    """Forget the design-independent pack parts held in memory (the disk cache of contact tables
+    stays)."""
+    FIXED.clear()
 
 
-def cached(cache: dict, key, build, limit: int = CACHE_MAX):
+def cached(cache: dict, key, build, limit: int):
     """``cache[key]``, built by ``build()`` on a miss; the oldest entry goes beyond ``limit``."""
     if key not in cache:
         if len(cache) >= limit:
@@ -46,22 +40,9 @@ def cached(cache: dict, key, build, limit: int = CACHE_MAX):
     return cache[key]
 
 
-def shared_array(cache: dict, key: str, build) -> np.ndarray:
-    """A large packed array that every design with the same inputs shares: built once, then the
-    same object each time (so a batch sees at a glance that its designs share it, and nothing is
-    copied or re-checked per design). Nothing may write into it: a stage that needs a changed
-    copy makes one first. Its finiteness is checked once, here (see known_finite)."""
-    if key in cache:
-        return cache[key]
-    arr = np.ascontiguousarray(build())
-    if np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)):
-        _FINITE[id(arr)] = arr
-    return cached(cache, key, lambda: arr)
-
-
 def mark_finite(*arrays) -> tuple:
-    """Check ``arrays`` once and remember the finite floating ones (as shared_array does), for a
-    stage whose output later designs share; returns ``arrays``."""
+    """Check ``arrays`` once and remember the finite floating ones, for a stage whose output later
+    packs share (so they are not checked again per design); returns ``arrays``."""
     for arr in arrays:
         if isinstance(arr, np.ndarray) and np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)):
             _FINITE[id(arr)] = arr
@@ -69,7 +50,7 @@ def mark_finite(*arrays) -> tuple:
 
 
 def known_finite(arr) -> bool:
-    """True for an array from shared_array that was finite when built (the object itself)."""
+    """True for an array marked by :func:`mark_finite` (the object itself, not a copy)."""
     return _FINITE.get(id(arr)) is arr
 
 

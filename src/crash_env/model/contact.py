@@ -28,6 +28,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..core import layout as _L
+from ..core import wheel_rail as _wr
 from .profiles import RailProfile, WheelProfile, rail_profile, wheel_profile
 
 __all__ = [
@@ -37,6 +38,8 @@ __all__ = [
     "pair_geometry",
     "trace_contact",
     "build_contact_tables",
+    "contact_at_rest",
+    "static_wheelset_z",
     "rolling_radius_difference",
     "equivalent_conicity",
     "conicity_of",
@@ -560,3 +563,31 @@ def conicity_from_delta_r(y, dr, amplitude: float, n: int = 4000) -> float:
         return 0.0
     integral = float(np.sum(a * np.sin(theta) / np.sqrt(np.maximum(g, 1e-300)))) * (np.pi / n)
     return float(np.pi**2 / integral**2)
+
+
+# ---- a centred wheelset at rest on its rails (the static start and the stable-step estimate) ----------
+def contact_at_rest(tables, z: float, rail_z: float, rail_y: float) -> np.ndarray:
+    """Contact outputs of a centred wheelset at vertical DOF z on rails lowered by rail_z and
+    spread by rail_y per side (left rail at +rail_y, right at -rail_y) [m]."""
+    pose = np.zeros(4)
+    pose[1] = z
+    rail = np.zeros((2, 4))
+    rail[:, 1] = rail_z
+    rail[0, 0], rail[1, 0] = rail_y, -rail_y
+    out = np.zeros(_wr.N_OUT)
+    _wr.wheelset_contact_forces(tables.geometry, tables.grid, tables.params, pose, np.zeros(4), rail, 0.0, out)
+    return out
+
+
+def static_wheelset_z(tables, load: float, rail_z: float, rail_y: float = 0.0) -> float:
+    """Wheelset vertical DOF whose contact carries ``load`` [N] on rails lowered by rail_z [m]."""
+    lo, hi = rail_z - 0.01, rail_z + 0.001
+    if contact_at_rest(tables, lo, rail_z, rail_y)[_wr.O_FZ] < load:
+        raise ValueError(f"static wheel load {load:.0f} N not carried within 10 mm of Hertz approach")
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if contact_at_rest(tables, mid, rail_z, rail_y)[_wr.O_FZ] > load:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)

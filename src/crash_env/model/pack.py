@@ -24,9 +24,8 @@ Device rest lengths and gaps are those of the t = 0 geometry, so every device st
 
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -42,8 +41,10 @@ from . import caches as _caches
 from . import car_ends as _ends
 from .caches import cache_dir, clear_caches
 from . import devices as _devices
-from .contact import build_contact_tables
+from . import stepping as _stepping
+from .contact import build_contact_tables, contact_at_rest, static_wheelset_z
 from .profiles import wheel_profile
+from .track import track_model
 from .train import TrainLayout, train_layout
 from .vehicle import N_DOF, dof_index, vehicle_matrices
 
@@ -75,38 +76,25 @@ class PackInfo:
     regularisation: dict | None = None  #: fidelity "fast": regularisation speeds raised for its step {field: m/s}
 
 
-# ---- caches of what designs share (contact tables, track factorisations, eigenvalues) ------------
-# A design search changes absorber and scenario values; the contact tables, the track and the
-# vehicles' suspension stay. They are rebuilt only when the config parts they read change (keyed
-# on those parts' JSON). Bounded, process-local; clear_caches() empties them.
-def _contact_tables(config: Config, bogie_name: str):
+# ---- the pure builders of the design-independent part -----------------------------------------------
+def _table_key(config: Config, bogie_name: str) -> str:
+    """What the contact tables of one bogie type read (bogie types with equal inputs share one
+    table; the disk cache of tables is keyed on it)."""
     wr = config.wheel_rail
-    key = _caches.key(wr.model_dump(mode="json"), _caches.profile_stamp(wr.wheel_profile),
-                      _caches.profile_stamp(wr.rail_profile), config.track.gauge, config.track.rail_cant,
-                      config.bogie_types[bogie_name].wheel_radius)
-    build = lambda: _caches.tables_from_disk(key, lambda: build_contact_tables(config, bogie_name))  # noqa: E731
-    return key, _caches.cached(_caches.TABLES, key, build)
+    return _caches.key(wr.model_dump(mode="json"), _caches.profile_stamp(wr.wheel_profile),
+                       _caches.profile_stamp(wr.rail_profile), config.track.gauge, config.track.rail_cant,
+                       config.bogie_types[bogie_name].wheel_radius)
 
 
-def _track_solvers(config: Config, tm):
+def _track_solvers(tm):
     """(LU of the vertical track K, LU of the lateral one, largest track circular frequency)."""
-    def build():
-        out = []
-        omega = 0.0
-        for d in ("vertical", "lateral"):
-            M, Kt, _ = tm.matrices(d)
-            out.append(lu_factor(Kt))
-            omega = max(omega, math.sqrt(eigh(Kt, M, eigvals_only=True).max()))
-        return out[0], out[1], omega
-    return _caches.cached(_caches.TRACK, _caches.key(config.track.model_dump(mode="json"), tm.length, tm.n_modes), build)
-
-
-def _vehicle_key(config: Config, car_type: str) -> str:
-    """What one car's linear model reads: its car type, the suspension and its two bogie types."""
-    ct = config.car_types[car_type]
-    return _caches.key(ct.model_dump(mode="json"), config.suspension.model_dump(mode="json"),
-                       config.bogie_types[ct.front_bogie].model_dump(mode="json"),
-                       config.bogie_types[ct.rear_bogie].model_dump(mode="json"))
+    out = []
+    omega = 0.0
+    for d in ("vertical", "lateral"):
+        M, Kt, _ = tm.matrices(d)
+        out.append(lu_factor(Kt))
+        omega = max(omega, math.sqrt(eigh(Kt, M, eigvals_only=True).max()))
+    return out[0], out[1], omega
 
 
 def _offsets(nk: int, nsl: int) -> tuple[int, int, int]:
@@ -135,35 +123,8 @@ def _track_section_start(local_wheel_x: np.ndarray, heading: int, length: float,
     return float(local_wheel_x.max() + margin - length)
 
 
-def _contact(tables, z: float, rail_z: float, rail_y: float) -> np.ndarray:
-    """Contact outputs of a centred wheelset at vertical DOF z on rails lowered by rail_z and
-    spread by rail_y per side (left rail at +rail_y, right at -rail_y) [m]."""
-    pose = np.zeros(4)
-    pose[1] = z
-    rail = np.zeros((2, 4))
-    rail[:, 1] = rail_z
-    rail[0, 0], rail[1, 0] = rail_y, -rail_y
-    out = np.zeros(_wr.N_OUT)
-    _wr.wheelset_contact_forces(tables.geometry, tables.grid, tables.params, pose, np.zeros(4), rail, 0.0, out)
-    return out
-
-
-def _static_wheelset_z(tables, load: float, rail_z: float, rail_y: float = 0.0) -> float:
-    """Wheelset vertical DOF whose contact carries ``load`` [N] on rails lowered by rail_z [m]."""
-    lo, hi = rail_z - 0.01, rail_z + 0.001
-    if _contact(tables, lo, rail_z, rail_y)[_wr.O_FZ] < load:
-        raise ValueError(f"static wheel load {load:.0f} N not carried within 10 mm of Hertz approach")
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if _contact(tables, mid, rail_z, rail_y)[_wr.O_FZ] > load:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
-
-
 class _ContactPart(NamedTuple):
-    table_keys: list  #: cache key of each distinct table
+    table_keys: list  #: key of each distinct table (_table_key)
     tables: list  #: ContactTables per distinct bogie type
     ws_table: np.ndarray  #: (nc, 4) table index of each wheelset
     wr_geometry: np.ndarray
@@ -181,20 +142,37 @@ class _TrackPart(NamedTuple):
     omega_track: float
 
 
-class _StaticStart(NamedTuple):
+class _CarsAtRest(NamedTuple):
+    """The cars at rest on their track sections, before the scenario's attitude and speed."""
+
     heading: np.ndarray
     mass: np.ndarray
     free: np.ndarray
     K: np.ndarray
     C: np.ndarray
-    f_const: np.ndarray
-    u_ref: np.ndarray
-    x0: np.ndarray
-    v0: np.ndarray
+    g: np.ndarray  #: (nc, N_DOF) gravity on the vehicle DOFs
+    u_ref: np.ndarray  #: (nc, N_DOF) vehicle displacements at rest
+    x_rest: np.ndarray  #: (nc, ns) the state at rest (vehicle and track)
     ws_s: np.ndarray
     wheel_loads: np.ndarray
-    vms: list
-    du_all: np.ndarray
+    vms: list  #: VehicleMatrices per car (cars of one type share one)
+
+
+class _StopRows(NamedTuple):
+    stop_G: np.ndarray  #: (nc, rows, 38)
+    base: list  #: per car, per row: (compression clearance, extension clearance, spring stiffness or None)
+    stop_e0: np.ndarray  #: the rows' elongation at u_ref
+    stop_cols: np.ndarray
+    stop_count: np.ndarray
+
+
+class _StaticStart(NamedTuple):
+    """The scenario's start: the moving trainset's attitude held by a preload, and its speed."""
+
+    f_const: np.ndarray
+    x0: np.ndarray
+    v0: np.ndarray
+    du_all: np.ndarray  #: (nc, N_DOF) attitude offsets held by the preload
 
 
 class _InterfacePart(NamedTuple):
@@ -215,35 +193,40 @@ class _InterfacePart(NamedTuple):
 
 
 class _FixedPart(NamedTuple):
-    """What a design search leaves unchanged: every pack stage that reads no device value but the
-    coupler lengths (which place the cars). Built once per distinct non-device config and shared,
-    read only, by the designs of a search (see :func:`_fixed_key`)."""
+    """What a design search and a scenario's attitude, speed and gap leave unchanged: the contact
+    tables, the track, the vehicles at rest, the stop rows and the stable-step elements that read
+    no device value but the stops. Built once per distinct :func:`_fixed_key` and shared, read
+    only, by the packs with that key: the one in-memory cache of the packer."""
 
-    layout: TrainLayout
     rigid: bool
     nk: int
     nsl: int
     contact: _ContactPart
     track: _TrackPart
-    st: _StaticStart
-    vehicle_keys: dict  #: car type -> _vehicle_key
+    rest: _CarsAtRest
+    stops: _StopRows
     veh_cols: tuple  #: nonzero_columns of the vehicles' K and C
     flange: float  #: nominal flange height of the wheel profile [m]
+    elements: tuple  #: stepping.fixed_elements (before their steps)
 
 
-def _fixed_key(config: Config) -> tuple:
-    """The inputs of :class:`_FixedPart`: the whole config but its devices, the two coupler lengths
-    (train_layout places the cars with them) and the profile files' stamps (an edited file is
-    seen). The test that a warm pack equals a cold one for changed device values
-    (tests/model/test_pack_caches.py) checks that nothing else of the devices is read."""
-    dev, wr = config.devices, config.wheel_rail
-    return (config.model_dump_json(exclude={"devices"}), dev.heading_coupler.length, dev.intermediate_coupler.length,
-            json.dumps([_caches.profile_stamp(wr.wheel_profile), _caches.profile_stamp(wr.rail_profile)]))
+def _fixed_key(config: Config) -> str:
+    """The inputs of :class:`_FixedPart`: the vehicles, bogies, suspension and compositions, the
+    track and the wheel-rail contact (with the profile files' stamps, so an edited file is seen),
+    the stops, the end time (the track sections' length), and the two integration switches that
+    make the track rigid. The test that a warm pack equals a cold one for changed device and
+    scenario values (tests/model/test_pack_caches.py) checks that nothing else is read."""
+    wr = config.wheel_rail
+    return _caches.key(config.model_dump(mode="json", include={"car_types", "bogie_types", "suspension", "trainsets",
+                                                              "track", "wheel_rail"}),
+                       config.devices.stops.model_dump(mode="json"), config.scenario.end_time,
+                       config.integration.fidelity, config.integration.longitudinal_only,
+                       _caches.profile_stamp(wr.wheel_profile), _caches.profile_stamp(wr.rail_profile))
 
 
 def _pack_fixed(config: Config) -> _FixedPart:
-    layout = train_layout(config)
-    tm = layout.track
+    cars = train_layout(config).cars  # their order, types and headings; their places are per pack
+    tm = track_model(config)
     rigid = config.integration.fidelity == "fast" or config.integration.longitudinal_only
     # fidelity "fast": the track is rigid, so its DOFs are left out of the state (no rail modes,
     # no sleepers): the loop then integrates the 38 vehicle DOFs per car only. longitudinal_only
@@ -252,38 +235,39 @@ def _pack_fixed(config: Config) -> _FixedPart:
     # (the Hertz energy rose by 0.45 % of the initial kinetic energy over the paper run, work
     # that no force does); on a rigid rail the wheel loads stay the static ones
     nk, nsl = (0, 0) if rigid else (tm.n_modes, tm.n_sleepers)
-    cars = layout.cars
     contact = _pack_contact(config, cars)
-    track = _pack_track(config, tm, rigid)
-    st = _static_start(config, cars, tm, rigid, nk, nsl, contact, track)
-    vehicle_keys = {car.car_type: _vehicle_key(config, car.car_type) for car in cars}
-    veh_cols = nonzero_columns((st.K != 0.0) | (st.C != 0.0))
+    track = _pack_track(tm, rigid)
+    rest = _cars_at_rest(config, cars, tm, rigid, nk, nsl, contact, track)
+    stops = _pack_stops(config, rest.vms, rest.u_ref)
+    veh_cols = nonzero_columns((rest.K != 0.0) | (rest.C != 0.0))
     flange = float(wheel_profile(config.wheel_rail.wheel_profile).flange_height)
-    _caches.mark_finite(*st[:11], *veh_cols)
-    return _FixedPart(layout, rigid, nk, nsl, contact, track, st, vehicle_keys, veh_cols, flange)
+    elements = tuple(_stepping.fixed_elements(config, rest.vms, track.omega_track, contact.tables, rest.wheel_loads,
+                                              stops.stop_G))
+    _caches.mark_finite(*contact[3:], *track[:4], *rest[:10], stops.stop_G, stops.stop_e0, *stops[3:], *veh_cols)
+    return _FixedPart(rigid, nk, nsl, contact, track, rest, stops, veh_cols, flange, elements)
 
 
 def pack(config: Config) -> tuple[Packed, PackInfo]:
     """Build the arrays and the static start of one design, stage by stage: the contact tables
-    (:func:`_pack_contact`), the track (:func:`_pack_track`), the vehicles and their static start
-    (:func:`_static_start`), those three shared by the designs that change device values only
-    (:func:`_pack_fixed`); the stops (:func:`_pack_stops`), the interfaces
-    (:func:`_pack_interfaces`) and the integration settings with the stable step
-    (:func:`_pack_settings`)."""
-    fkey = _fixed_key(config)
-    fx = _caches.cached(_caches.FIXED, fkey, lambda: _pack_fixed(config), limit=_caches.FIXED_MAX)
-    st = fx.st
-    stop_rows = _caches.cached(_caches.STATIC, ("stops", fkey, config.devices.stops.model_dump_json()),
-                               lambda: _caches.mark_finite(*_pack_stops(config, st.vms, st.du_all, st.u_ref)))
-    itf = _pack_interfaces(config, fx.layout, st.x0, st.u_ref)
-    return _pack_settings(config, fx, stop_rows, itf)
+    (:func:`_pack_contact`), the track (:func:`_pack_track`), the vehicles at rest
+    (:func:`_cars_at_rest`) and the stop rows (:func:`_pack_stops`), those shared by the packs
+    that change device and scenario values only (:func:`_pack_fixed`); the cars' places
+    (:func:`crash_env.model.train.train_layout`), the scenario's attitude and speed
+    (:func:`_static_start`), the interfaces (:func:`_pack_interfaces`) and the integration
+    settings with the stable step (:func:`_pack_settings`)."""
+    fx = _caches.cached(_caches.FIXED, _fixed_key(config), lambda: _pack_fixed(config), limit=_caches.FIXED_MAX)
+    layout = train_layout(config)
+    st = _static_start(config, layout.cars, fx)
+    itf = _pack_interfaces(config, layout, st.x0, fx.rest.u_ref)
+    return _pack_settings(config, fx, layout, st, itf)
 
 
 def _pack_contact(config: Config, cars) -> _ContactPart:
     """Contact tables (paper Eq. 7-9: trace-line contact geometry, Hertz coefficients, Polach
-    parameters), one per bogie type in use; bogie types with equal contact inputs share one."""
+    parameters), one per bogie type in use; bogie types with equal contact inputs share one. A
+    table comes from the disk cache when one was built for the same inputs."""
     nc = len(cars)
-    table_keys: list[str] = []  # bogie types with equal contact inputs share one table
+    table_keys: list[str] = []
     tables = []
     ws_table = np.zeros((nc, 4), np.int64)
     by_bogie: dict = {}  # one lookup per bogie type, not per wheelset
@@ -291,22 +275,20 @@ def _pack_contact(config: Config, cars) -> _ContactPart:
         ct = config.car_types[car.car_type]
         for j, bname in enumerate((ct.front_bogie, ct.front_bogie, ct.rear_bogie, ct.rear_bogie)):
             if bname not in by_bogie:
-                by_bogie[bname] = _contact_tables(config, bname)
+                key = _table_key(config, bname)
+                by_bogie[bname] = key, (tables[table_keys.index(key)] if key in table_keys else
+                                        _caches.tables_from_disk(key, lambda b=bname: build_contact_tables(config, b)))
             key, tab = by_bogie[bname]
             if key not in table_keys:
                 table_keys.append(key)
                 tables.append(tab)
             ws_table[c, j] = table_keys.index(key)
-    # the stacked tables (10 MB at paper resolution) are shared by every design that uses the
-    # same tables: stacked and checked once, not per design
-    wr_geometry, wr_grid, wr_params = (
-        _caches.shared_array(_caches.TABLES, _caches.key("stacked", name, table_keys),
-                             lambda name=name: np.stack([getattr(t, name) for t in tables]))
-        for name in ("geometry", "grid", "params"))
+    wr_geometry, wr_grid, wr_params = (np.ascontiguousarray(np.stack([getattr(t, name) for t in tables]))
+                                       for name in ("geometry", "grid", "params"))
     return _ContactPart(table_keys, tables, ws_table, wr_geometry, wr_grid, wr_params)
 
 
-def _pack_track(config: Config, tm, rigid: bool) -> _TrackPart:
+def _pack_track(tm, rigid: bool) -> _TrackPart:
     """The track's modal arrays (paper Eq. 4-6: rail modes, pads, sleepers, ground) and the
     factorised static stiffness; none of it for the rigid track of fidelity "fast"."""
     lu_v = lu_l = None
@@ -317,12 +299,10 @@ def _pack_track(config: Config, tm, rigid: bool) -> _TrackPart:
         tr_omega2 = np.zeros((2, 0))
         omega_track = 0.0
     else:
-        # the mode shapes at the sleepers, shared by every design on this track (as the tables)
-        shapes_key = _caches.key("mode shapes", config.track.model_dump(mode="json"), tm.length, tm.n_modes)
-        tr_Ys = _caches.shared_array(_caches.TRACK, shapes_key, lambda: tm.mode_shapes(tm.sleeper_x))
-        tr_YsT = _caches.shared_array(_caches.TRACK, _caches.key("transposed", shapes_key), lambda: tr_Ys.T)
+        tr_Ys = np.ascontiguousarray(tm.mode_shapes(tm.sleeper_x))
+        tr_YsT = np.ascontiguousarray(tr_Ys.T)
         tr_omega2 = np.stack([tm.modal_stiffness("vertical"), tm.modal_stiffness("lateral")])
-        lu_v, lu_l, omega_track = _track_solvers(config, tm)
+        lu_v, lu_l, omega_track = _track_solvers(tm)
     return _TrackPart(tr_par, tr_Ys, tr_YsT, tr_omega2, lu_v, lu_l, omega_track)
 
 
@@ -347,7 +327,7 @@ def _solve_on_supports(Kbb: np.ndarray, f: np.ndarray) -> np.ndarray:
     return Ve @ ((Ve.T @ f) / w[~rigid])
 
 
-def _car_at_rest(car, vm, g, tm, rigid: bool, nk: int, n_track: int, body, w_z, tabs, tab_keys, lu_v, lu_l):
+def _car_at_rest(car, vm, g, tm, rigid: bool, nk: int, n_track: int, body, w_z, tabs, lu_v, lu_l):
     """One car at rest on its track section (paper Eq. 1-8): (wheel loads (4,), wheelset
     positions along the section (4,), vertical and lateral track state, vehicle displacements
     u (N_DOF,)). 1. the wheel loads with the wheelset z held at 0 (every other DOF free); 2. the
@@ -372,11 +352,8 @@ def _car_at_rest(car, vm, g, tm, rigid: bool, nk: int, n_track: int, body, w_z, 
     rail_z = Yw @ q[:nk]
     rail_y = np.zeros(4)
     for _ in range(1 if rigid else 2):
-        uw = np.array([_caches.cached(_caches.EIG, _caches.key("static z", tab_keys[j], float(loads[j]), float(rail_z[j]),
-                                                                float(rail_y[j])),
-                                      lambda j=j: _static_wheelset_z(tabs[j], loads[j], rail_z[j], rail_y[j]))
-                       for j in range(4)])
-        fy_left = np.array([_contact(tabs[j], uw[j], rail_z[j], rail_y[j])[_wr.O_RAIL_FY_L] for j in range(4)])
+        uw = np.array([static_wheelset_z(tabs[j], loads[j], rail_z[j], rail_y[j]) for j in range(4)])
+        fy_left = np.array([contact_at_rest(tabs[j], uw[j], rail_z[j], rail_y[j])[_wr.O_RAIL_FY_L] for j in range(4)])
         if rigid:
             break
         fl = np.zeros(n_track)
@@ -390,59 +367,70 @@ def _car_at_rest(car, vm, g, tm, rigid: bool, nk: int, n_track: int, body, w_z, 
     return loads, ws_s, q, ql, u
 
 
-def _static_start(config: Config, cars, tm, rigid: bool, nk: int, nsl: int, contact: _ContactPart,
-                  track: _TrackPart) -> _StaticStart:
-    """Vehicle matrices (paper Eq. 1-3) and the static start: wheel loads with the wheelsets held,
-    the rail deflection under them (Eq. 4-6), the Hertz approach carrying them (Eq. 7-8), then the
-    attitude offsets of the moving trainset held by a preload, and the initial velocities."""
-    integ = config.integration
+def _cars_at_rest(config: Config, cars, tm, rigid: bool, nk: int, nsl: int, contact: _ContactPart,
+                  track: _TrackPart) -> _CarsAtRest:
+    """Vehicle matrices (paper Eq. 1-3) and the cars at rest: wheel loads with the wheelsets held,
+    the rail deflection under them (Eq. 4-6), the Hertz approach carrying them (Eq. 7-8). Cars
+    of one type share their matrices; cars of one type, heading and tables their rest state."""
     ov, ol, ns = _offsets(nk, nsl)
     nc = len(cars)
     tables, table_keys, ws_table = contact.tables, contact.table_keys, contact.ws_table
-    lu_v, lu_l = track.lu_v, track.lu_l
     n_track = 2 * nk + nsl
     heading = np.array([float(c.heading) for c in cars])
     mass = np.ones((nc, ns))
     free = np.ones((nc, ns))
     K = np.zeros((nc, N_DOF, N_DOF))
     C = np.zeros((nc, N_DOF, N_DOF))
-    f_const = np.zeros((nc, N_DOF))
+    g_all = np.zeros((nc, N_DOF))
     u_ref = np.zeros((nc, N_DOF))
-    x0 = np.zeros((nc, ns))
-    v0 = np.zeros((nc, ns))
+    x_rest = np.zeros((nc, ns))
     ws_s = np.zeros((nc, 4))
     wheel_loads = np.zeros((nc, 4))
     vms = []
-    du_all = np.zeros((nc, N_DOF))  # attitude offsets held by the preload
+    by_type: dict = {}
+    by_rest: dict = {}
     w_z = [dof_index(f"w{j}", "z") for j in range(1, 5)]
     body = [i for i in range(N_DOF) if i not in w_z]
-    track_key = _caches.key(config.track.model_dump(mode="json"), tm.length, tm.n_modes, rigid)
-    vehicle_keys: dict = {}
     for c, car in enumerate(cars):
-        if car.car_type not in vehicle_keys:
-            vehicle_keys[car.car_type] = _vehicle_key(config, car.car_type)
-        vkey = vehicle_keys[car.car_type]
-        # vehicle_matrices, shared by the designs that leave the car unchanged (read only)
-        vm = _caches.cached(_caches.VEHICLES, vkey, lambda car=car: vehicle_matrices(config, car.car_type))
+        if car.car_type not in by_type:
+            by_type[car.car_type] = vehicle_matrices(config, car.car_type)
+        vm = by_type[car.car_type]
         vms.append(vm)
         K[c], C[c] = vm.K, vm.C
         m = np.diag(vm.M).copy()
         mass[c, :N_DOF] = m
         mass[c, ov + 2 * nk: ol] = tm.sleeper_mass
         mass[c, ol + 2 * nk:] = tm.sleeper_mass
-        g = np.zeros(N_DOF)
+        g = g_all[c]
         for b in ("cb", "bg1", "bg2", "w1", "w2", "w3", "w4"):
             g[dof_index(b, "z")] = -m[dof_index(b, "z")] * GRAVITY
-        # the car at rest on its section, shared by the designs that leave car, track and
-        # contact unchanged (read only: copied into this pack's arrays below)
-        rest = _caches.cached(_caches.STATIC, _caches.key("car at rest", vkey, car.heading, track_key,
-                                                          [table_keys[ws_table[c, j]] for j in range(4)]),
-                              lambda c=c, car=car, vm=vm, g=g: _car_at_rest(car, vm, g, tm, rigid, nk, n_track, body,
-                                                                            w_z, [tables[ws_table[c, j]] for j in range(4)],
-                                                                            [table_keys[ws_table[c, j]] for j in range(4)],
-                                                                            lu_v, lu_l))
-        wheel_loads[c], ws_s[c], x0[c, ov:ol], x0[c, ol:], u_ref[c] = rest
-        u = u_ref[c].copy()
+        tabs = tuple(int(ws_table[c, j]) for j in range(4))
+        rkey = (car.car_type, car.heading, tabs)
+        if rkey not in by_rest:
+            by_rest[rkey] = _car_at_rest(car, vm, g, tm, rigid, nk, n_track, body, w_z, [tables[t] for t in tabs],
+                                         track.lu_v, track.lu_l)
+        wheel_loads[c], ws_s[c], x_rest[c, ov:ol], x_rest[c, ol:], u_ref[c] = by_rest[rkey]
+        x_rest[c, :N_DOF] = u_ref[c]
+        if rigid:
+            free[c, N_DOF:] = 0.0
+        if config.integration.longitudinal_only:
+            free[c] = 0.0
+            for b in ("cb", "bg1", "bg2", "w1", "w2", "w3", "w4"):
+                free[c, dof_index(b, "x")] = 1.0
+    return _CarsAtRest(heading, mass, free, K, C, g_all, u_ref, x_rest, ws_s, wheel_loads, vms)
+
+
+def _static_start(config: Config, cars, fx: _FixedPart) -> _StaticStart:
+    """The scenario on the cars at rest: the attitude offsets of the moving trainset held by a
+    preload, and the initial velocities."""
+    rest = fx.rest
+    nc = len(cars)
+    f_const = np.zeros((nc, N_DOF))
+    x0 = rest.x_rest.copy()
+    v0 = np.zeros_like(x0)
+    du_all = np.zeros((nc, N_DOF))
+    sc = config.scenario
+    for c, car in enumerate(cars):
         # attitude offsets of the moving trainset's carbodies, held by a preload. The raise lifts
         # every moving carbody over its bogies. Pitch (about global y, + lowers the end facing the
         # travel direction) and yaw (about z, + turns that end left) by scenario.attitude: "lead"
@@ -450,9 +438,8 @@ def _static_start(config: Config, cars, tm, rigid: bool, nk: int, nsl: int, cont
         # "trainset" the whole trainset as one rigid body about the lead carbody's CG, so a
         # following carbody also moves by (0, pitch, yaw) x (its CG - the lead's), small angles:
         # global dx = pitch dz_cg, dy = yaw dx_cg, dz = -pitch dx_cg (dx_cg < 0 behind the lead).
-        du = np.zeros(N_DOF)
+        du = du_all[c]
         if car.side == "moving":
-            sc = config.scenario
             du[dof_index("cb", "z")] = sc.carbody_raise
             if sc.attitude != "lead" or car.index == 0:
                 du[dof_index("cb", "pitch")] = car.heading * sc.carbody_pitch
@@ -465,30 +452,23 @@ def _static_start(config: Config, cars, tm, rigid: bool, nk: int, nsl: int, cont
                 du[dof_index("cb", "x")] = car.heading * sc.carbody_pitch * dz_cg
                 du[dof_index("cb", "y")] = car.heading * sc.carbody_yaw * dx_cg
                 du[dof_index("cb", "z")] -= sc.carbody_pitch * dx_cg
-        f_const[c] = g + vm.K @ du
-        du_all[c] = du
-        x0[c, :N_DOF] = u + du
+        f_const[c] = rest.g[c] + rest.vms[c].K @ du
+        x0[c, :N_DOF] = rest.u_ref[c] + du
         if car.side == "moving":
             for b in ("cb", "bg1", "bg2", "w1", "w2", "w3", "w4"):
-                v0[c, dof_index(b, "x")] = car.heading * config.scenario.impact_speed
-        if rigid:
-            free[c, N_DOF:] = 0.0
-        if integ.longitudinal_only:
-            free[c] = 0.0
-            for b in ("cb", "bg1", "bg2", "w1", "w2", "w3", "w4"):
-                free[c, dof_index(b, "x")] = 1.0
-    return _StaticStart(heading, mass, free, K, C, f_const, u_ref, x0, v0, ws_s, wheel_loads, vms, du_all)
+                v0[c, dof_index(b, "x")] = car.heading * sc.impact_speed
+    return _StaticStart(f_const, x0, v0, du_all)
 
 
-def _pack_stops(config: Config, vms, du_all: np.ndarray, u_ref: np.ndarray):
-    """Stop rows (paper Eq. 23): (G (nc, rows, 38), par (nc, rows, 4), elongation at u_ref, and
-    G's nonzero columns and their counts, see nonzero_columns)."""
+def _pack_stops(config: Config, vms, u_ref: np.ndarray) -> _StopRows:
+    """Stop rows (paper Eq. 23): G (nc, rows, 38), the rows' clearances and springs, their
+    elongation at u_ref, and G's nonzero columns and their counts (see nonzero_columns)."""
     stops = config.devices.stops
     # stops: secondary lateral (per bogie), secondary vertical (per spring), primary vertical (per
     # spring). Vertical rows carry a bump stop (compression), a lifting stop (extension) and the
     # push-only spring of the row: an air spring or a seated coil spring carries no tension, so
     # beyond its static deflection (slack) its linear force is cancelled in the loop.
-    stop_G, stop_par = [], []
+    stop_G, base = [], []
     for c, vm in enumerate(vms):
         rows = []
         names = {e.name: i for i, e in enumerate(vm.elements)}
@@ -503,14 +483,20 @@ def _pack_stops(config: Config, vms, du_all: np.ndarray, u_ref: np.ndarray):
                 rows.append((vm.G[names[f"primary w{w} {side} z"]], stops.primary_vertical_clearance,
                              stops.primary_vertical_extension_clearance, vm.elements[names[f"primary w{w} {side} z"]]))
         stop_G.append(np.array([r[0] for r in rows]))
-        # the row's elongation is measured from u_ref; the spring goes slack where its own
-        # compression G (x - du) (zero force, with the attitude preload) reaches zero
-        stop_par.append([(cc, ce, 0.0 if el is None else el.stiffness, float(row @ du_all[c] - row @ u_ref[c]))
-                         for row, cc, ce, el in rows])
+        base.append([(cc, ce, 0.0 if el is None else el.stiffness) for _, cc, ce, el in rows])
     stop_G = np.ascontiguousarray(np.stack(stop_G))
-    stop_par = np.ascontiguousarray(np.array(stop_par, dtype=float))
     stop_e0 = np.einsum("csd,cd->cs", stop_G, u_ref)
-    return (stop_G, stop_par, stop_e0) + nonzero_columns(stop_G != 0.0)
+    return _StopRows(stop_G, base, stop_e0, *nonzero_columns(stop_G != 0.0))
+
+
+def _stop_par(fx: _FixedPart, du_all: np.ndarray) -> np.ndarray:
+    """(nc, rows, 4): each row's clearances and spring, and where the spring goes slack: the
+    row's elongation is measured from u_ref; the spring goes slack where its own compression
+    G (x - du) (zero force, with the attitude preload) reaches zero."""
+    stop_G, u_ref = fx.stops.stop_G, fx.rest.u_ref
+    par = [[(cc, ce, k, float(stop_G[c, r] @ du_all[c] - stop_G[c, r] @ u_ref[c]))
+            for r, (cc, ce, k) in enumerate(fx.stops.base[c])] for c in range(stop_G.shape[0])]
+    return np.ascontiguousarray(np.array(par, dtype=float))
 
 
 def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) -> _InterfacePart:
@@ -596,61 +582,34 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
                           cab_if, mid_if, heading_cpl, mid_cpl)
 
 
-def _pack_settings(config: Config, fx: _FixedPart, stop_rows, itf: _InterfacePart) -> tuple[Packed, PackInfo]:
+def _pack_settings(config: Config, fx: _FixedPart, layout, st: _StaticStart,
+                   itf: _InterfacePart) -> tuple[Packed, PackInfo]:
     """Integration settings (Zhai's psi and phi, docs/model.md 9) with the stable step of the
     stiffest element present (fidelity "fast": its own step and the regularisation speeds it
-    needs), the settings vector, and the Packed arrays with their PackInfo."""
+    needs, :func:`crash_env.model.stepping.fast_settings`), the settings vector, and the Packed
+    arrays with their PackInfo."""
     integ = config.integration
-    layout, rigid, nk, nsl, contact, track, st = fx.layout, fx.rigid, fx.nk, fx.nsl, fx.contact, fx.track, fx.st
+    rigid, nk, nsl, contact, track, rest = fx.rigid, fx.nk, fx.nsl, fx.contact, fx.track, fx.rest
     tm = layout.track
     cars = layout.cars
     ov, ol, ns = _offsets(nk, nsl)
     dt = integ.time_step
-    tables, table_keys, ws_table = contact.tables, contact.table_keys, contact.ws_table
-    wr_geometry, wr_grid, wr_params = contact.wr_geometry, contact.wr_grid, contact.wr_params
-    tr_par, tr_Ys, tr_YsT, tr_omega2, omega_track = track.tr_par, track.tr_Ys, track.tr_YsT, track.tr_omega2, track.omega_track
-    heading, mass, free, K, C, f_const, u_ref, x0, v0, ws_s, wheel_loads, vms, _ = st
-    stop_G, stop_par, stop_e0, stop_cols, stop_count = stop_rows
+    wr_params, ce_par = contact.wr_params, itf.ce_par
     stops = config.devices.stops
-    (if_cars, if_kind, if_r, if_p0, if_rest, cpl_par, ac_par, ce_par, ce_poly, ce_nv,
-     cab_if, mid_if, heading_cpl, mid_cpl) = itf
-    elements = _step_elements(config, fx.vehicle_keys, vms, omega_track, tables, table_keys, wheel_loads, heading_cpl, mid_cpl,
-                              stop_G, (("cab", cab_if.params, cab_if.section),
-                                       ("intermediate", mid_if.params, mid_if.section)))
+    raw = list(fx.elements) + _stepping.design_elements(
+        config, rest.vms, itf.heading_cpl, itf.mid_cpl,
+        (("cab", itf.cab_if.params, itf.cab_if.section), ("intermediate", itf.mid_if.params, itf.mid_if.section)))
+    elements = _stepping.with_steps(raw, integ.psi, integ.phi)
     regularisation = {}
     if integ.fidelity == "fast":
-        # fidelity "fast" takes its own step: a fraction of the stable step of the stiffest
-        # elastic element present, made a whole divisor of the 30 ms acceleration window; the
-        # regularised dissipative laws (creep over v_min, car-end friction over v_reg) then get the
-        # regularisation speed that keeps them stable at that step (their damping scales as
-        # 1 / speed, their stable step as the speed), never a smaller one than configured
-        frac = integ.fast_step_fraction
-        h_el = min(e.step for e in elements if not e.regularised)
-        win = config.tcss.acceleration_window
-        dt = win / math.ceil(win / (frac * h_el) - 1e-9)
-        for k, e in enumerate(elements):
-            if e.regularised and e.step < dt / frac:
-                scale = dt / (frac * e.step)
-                regularisation[e.regularised] = max(regularisation.get(e.regularised, 0.0), scale)
-        for fld, scale in list(regularisation.items()):
-            if fld == "wheel_rail.creep_regularisation_speed":
-                wr_params = wr_params.copy()
-                wr_params[:, _wr.P_V_MIN] *= scale
-                regularisation[fld] = float(np.max(wr_params[:, _wr.P_V_MIN]))
-            else:
-                ce_par = ce_par.copy()
-                ce_par[:, _dev.EP_VREG] *= scale
-                regularisation[fld] = float(np.max(ce_par[:, _dev.EP_VREG]))
-        elements = [replace(e, gamma=e.gamma / (dt / (frac * e.step)), step=dt / frac)
-                    if e.regularised and e.step < dt / frac else e for e in elements]
+        dt, elements, regularisation, wr_params, ce_par = _stepping.fast_settings(config, elements, wr_params, ce_par)
     # the refusal bound: every element, the regularised ones at their speeds (in "fast" the raised
     # ones); info.step_elements lists them all
-    bound = elements
-    h_stable = min(e.step for e in bound)
-    stiffest = min(bound, key=lambda e: e.step).name
+    h_stable = min(e.step for e in elements)
+    stiffest = min(elements, key=lambda e: e.step).name
     n_steps = int(math.ceil(config.scenario.end_time / dt - 1e-9))
     out_every = max(1, int(round(1.0 / (integ.output_rate * dt))))
-    ke0 = 0.5 * float(np.sum(mass * v0 * v0))
+    ke0 = 0.5 * float(np.sum(rest.mass * st.v0 * st.v0))
     flange = fx.flange
     sim = np.zeros(_L.SIM_N)
     sim[_L.S_DT] = dt
@@ -668,21 +627,23 @@ def _pack_settings(config: Config, fx: _FixedPart, stop_rows, itf: _InterfacePar
     # a margin over the initial kinetic energy plus all that gravity can release before a falling
     # body trips the runaway check (the x DOFs carry every body's mass)
     sim[_L.S_KE_CAP] = (DIVERGED_ENERGY * ke0
-                        + GRAVITY * RUNAWAY_DISPLACEMENT * float(np.sum(mass[:, _L.DOF_X:_L.DOF_Y])))
+                        + GRAVITY * RUNAWAY_DISPLACEMENT * float(np.sum(rest.mass[:, _L.DOF_X:_L.DOF_Y])))
     veh_cols, veh_ncols = fx.veh_cols
     packed = Packed(
-        heading=heading, mass=mass, free=free, K=K, C=C, veh_cols=veh_cols, veh_ncols=veh_ncols, f_const=f_const,
-        u_ref=u_ref, ws_s=ws_s, ws_table=ws_table, wr_geometry=wr_geometry, wr_grid=wr_grid, wr_params=wr_params,
-        tr_Ys=tr_Ys, tr_YsT=tr_YsT, tr_omega2=tr_omega2, tr_par=tr_par, tr_len=float(tm.length),
-        tr_amp=float(math.sqrt(2.0 / (tm.rail_mass * tm.length))), stop_G=stop_G, stop_cols=stop_cols,
-        stop_ncols=stop_count, stop_e0=stop_e0, stop_par=stop_par, stop_k=float(stops.stiffness), if_cars=if_cars,
-        if_kind=if_kind, if_r=if_r, if_p0=if_p0, if_rest=if_rest, cpl_par=cpl_par, ac_par=ac_par, ce_par=ce_par,
-        ce_poly=ce_poly, ce_nv=ce_nv, sim=sim,
+        heading=rest.heading, mass=rest.mass, free=rest.free, K=rest.K, C=rest.C, veh_cols=veh_cols,
+        veh_ncols=veh_ncols, f_const=st.f_const, u_ref=rest.u_ref, ws_s=rest.ws_s, ws_table=contact.ws_table,
+        wr_geometry=contact.wr_geometry, wr_grid=contact.wr_grid, wr_params=wr_params,
+        tr_Ys=track.tr_Ys, tr_YsT=track.tr_YsT, tr_omega2=track.tr_omega2, tr_par=track.tr_par,
+        tr_len=float(tm.length), tr_amp=float(math.sqrt(2.0 / (tm.rail_mass * tm.length))),
+        stop_G=fx.stops.stop_G, stop_cols=fx.stops.stop_cols, stop_ncols=fx.stops.stop_count,
+        stop_e0=fx.stops.stop_e0, stop_par=_stop_par(fx, st.du_all), stop_k=float(stops.stiffness),
+        if_cars=itf.if_cars, if_kind=itf.if_kind, if_r=itf.if_r, if_p0=itf.if_p0, if_rest=itf.if_rest,
+        cpl_par=itf.cpl_par, ac_par=itf.ac_par, ce_par=ce_par, ce_poly=itf.ce_poly, ce_nv=itf.ce_nv, sim=sim,
     )
     info = PackInfo(
         layout=layout,
         car_names=tuple(f"{c.side} {c.name}" for c in cars),
-        n_modes=nk, n_sleepers=nsl, n_state=ns, x0=x0, v0=v0, wheel_loads=wheel_loads,
+        n_modes=nk, n_sleepers=nsl, n_state=ns, x0=st.x0, v0=st.v0, wheel_loads=rest.wheel_loads,
         initial_kinetic=ke0, stable_step=h_stable, stiffest=stiffest, flange_height=float(flange),
         n_steps=n_steps, out_every=out_every, time_step=dt, step_elements=tuple(elements),
         regularisation=regularisation,
@@ -702,147 +663,3 @@ def nonzero_columns(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     order = np.argsort(~mask, axis=-1, kind="stable")
     cols[...] = np.where(np.arange(n) < count[..., None], order, 0)
     return np.ascontiguousarray(cols), np.ascontiguousarray(count)
-
-
-@dataclass(frozen=True)
-class StepElement:
-    """One element of the stable-step estimate (:func:`_step_elements`)."""
-
-    name: str
-    omega: float  #: circular frequency of its stiffness on the bodies it joins [rad/s]
-    gamma: float  #: its damping over that mass, c / m [1/s]
-    step: float  #: largest stable Zhai step for (omega, gamma) [s] (integrators.stable_step_damped)
-    regularised: str = ""  #: config field of its regularisation speed (the damping scales as 1 / it), "" if none
-
-
-def _creep_damping(tables, load: float, masses: np.ndarray) -> float:
-    """Largest creep damping rate [1/s] of one wheelset: the largest eigenvalue of M^-1 C, C the
-    Jacobian of the contact forces (x, y, z, roll, yaw) over the wheelset's velocities at the
-    forward speed v_min (where the regularised creep is stiffest: slip over v_min, fade 1), centred
-    on undeformed rails under ``load`` [N]. Finite differences of the compiled contact kernel."""
-    v_min = float(tables.params[_wr.P_V_MIN])
-    z = _static_wheelset_z(tables, load, 0.0, 0.0)
-    pose = np.array([0.0, z, 0.0, 0.0])
-    rail = np.zeros((2, 4))
-    outs = (_wr.O_FX, _wr.O_FY, _wr.O_FZ, _wr.O_MX, _wr.O_MZ)
-
-    def f(rate, speed):
-        out = np.zeros(_wr.N_OUT)
-        _wr.wheelset_contact_forces(tables.geometry, tables.grid, tables.params, pose, rate, rail, speed, out)
-        return np.array([out[o] for o in outs])
-
-    h = 1e-5 * v_min
-    C = np.zeros((5, 5))
-    base_speed = v_min * (1.0 + 1e-3)  # just above v_min: fade 1, slope f / v_min
-    for j in range(5):
-        rp, rm = np.zeros(4), np.zeros(4)
-        sp, sm = base_speed, base_speed
-        if j == 0:
-            sp, sm = base_speed + h, base_speed - h
-        else:
-            # rate order of the kernel: (y, z, roll, yaw); DOF order here: (x, y, z, roll, yaw)
-            rp[j - 1] += h
-            rm[j - 1] -= h
-        C[:, j] = -(f(rp, sp) - f(rm, sm)) / (2 * h)
-    G = C / masses[:, None]
-    return float(np.max(np.abs(np.linalg.eigvals(G))))
-
-
-def _step_elements(config, vehicle_keys, vms, omega_track, tables, table_keys, wheel_loads, heading_cpl, mid_cpl, stop_G,
-                   ce_params) -> list[StepElement]:
-    """Every element of the stable-step estimate, with its stable step.
-
-    Linear parts exactly: each vehicle (suspension springs and dampers, and the stops all
-    engaged: K + k_stop G^T G) by the spectral radius of Zhai's step on its 38 DOFs; the track by
-    its largest eigenvalue (paper fidelity). Contacts and devices by their largest tangent
-    stiffness on the lighter of the bodies they join (wheelset for Hertz, carbodies for
-    couplers, anti-climbers and car ends): a bound that the time step must respect. Regularised
-    dissipative laws by their largest slope: wheel-rail creep (the linearised Polach slope over
-    v_min, from the contact kernel), car-end friction mu P_max / v_reg and the couplers' pivot
-    friction mu F r / w_reg (as a damper on the carbody's yaw and the bar's swing).
-    """
-    from ..core.integrators import stable_step_damped
-
-    psi, phi = config.integration.psi, config.integration.phi
-    out: list[StepElement] = []
-
-    def add(name, omega, gamma=0.0, regularised=""):
-        # the stable step is a function of these four numbers only (an eigenvalue bisection): cached
-        step = _caches.cached(_caches.STEPS, ("stable step", float(omega), float(gamma), psi, phi),
-                              lambda: stable_step_damped(omega, gamma, psi, phi))
-        out.append(StepElement(name, float(omega), float(gamma), step, regularised))
-
-    seen = set()
-    for c, vm in enumerate(vms):
-        if vm.car_type in seen:
-            continue
-        seen.add(vm.car_type)
-        key = vehicle_keys[vm.car_type]
-        # the suspension with every stop engaged (K + k_stop G^T G) and its dampers: the largest
-        # undamped frequency and the largest damping rate (eigenvalue of M^-1 C) taken together,
-        # a bound for each mode (a mode has at most both)
-        def build(vm=vm, c=c):
-            Ks = vm.K + config.devices.stops.stiffness * stop_G[c].T @ stop_G[c]
-            w = math.sqrt(max(eigh(Ks, vm.M, eigvals_only=True).max(), 0.0))
-            g = float(np.max(np.abs(np.linalg.eigvals(vm.C / np.diag(vm.M)[:, None]))))
-            return w, g
-        w, gv = _caches.cached(_caches.EIG, (key, config.devices.stops.stiffness, "stops and dampers"), build)
-        add(f"vehicle suspension, stops engaged, dampers ({vm.car_type})", w, gv)
-    if omega_track > 0.0:
-        add("track (rail modes and pads)", omega_track)
-    load = float(np.max(wheel_loads)) * 3.0  # up to three times the static load during the crash
-    m_w = min(vm.M[dof_index("w1", "z"), dof_index("w1", "z")] for vm in vms)
-    # Hertz: dF/dz = 1.5 F^(1/3) / G per wheel, both wheels on the wheelset mass
-    g = max(min(_caches.cached(_caches.EIG, ("stiffest Hertz G", tk),
-                               lambda t=t: float(np.min(t.geometry[..., _wr.Q_HERTZ_G])))
-                for t, tk in zip(tables, table_keys)), 1e-12)  # the stiffest G
-    k_h = 1.5 * (0.5 * load) ** (1.0 / 3.0) / g
-    add("Hertz wheel-rail contact", math.sqrt(2 * k_h / m_w))
-    # primary longitudinal spring: already in the vehicle's eigenvalues; named for the record
-    vm0 = vms[0]
-    names = {e.name: e for e in vm0.elements}
-    kpx = sum(e.stiffness for n, e in names.items() if n.startswith("primary w1") and n.endswith(" x"))
-    if kpx > 0:
-        add("primary longitudinal spring (wheelset on its bogie)", math.sqrt(kpx / m_w))
-    # creep: the regularised Polach slope on the wheelset (x, y, z, roll, yaw)
-    iw = [dof_index("w1", m) for m in ("x", "y", "z", "roll", "yaw")]
-    gam = 0.0
-    for t, tk in zip(tables, table_keys):
-        masses = np.array([min(vm.M[i, i] for vm in vms) for i in iw])
-        gam = max(gam, _caches.cached(_caches.EIG, ("creep", tk, load, tuple(masses.tolist())),
-                               lambda: _creep_damping(t, load, masses)))
-    add("wheel-rail creep damping (Polach slope / v_min)", 0.0, gam, "wheel_rail.creep_regularisation_speed")
-    m_cb = min(vm.M[0, 0] for vm in vms)
-    for name, k in (("heading coupler rigid stage", heading_cpl[_dev.CP_KR]),
-                    ("intermediate coupler rigid stage", mid_cpl[_dev.CP_KR]),
-                    ("anti-climber contact", config.devices.anti_climber.contact_stiffness),
-                    ("anti-climber interlock", config.devices.anti_climber.interlock_stiffness)):
-        add(name, math.sqrt(2 * k / m_cb))
-    # swing stops: the stop torque over the bar length, as a transverse stiffness on the carbody;
-    # pivot friction: mu F r / w_reg as a rotational damper on the bar's swing (transverse on the
-    # carbodies over the bar length) and on the carbody's yaw
-    i_yaw = min(vm.M[dof_index("cb", "yaw"), dof_index("cb", "yaw")] for vm in vms)
-    for name, cp, cfg in (("heading coupler", heading_cpl, config.devices.heading_coupler),
-                          ("intermediate coupler", mid_cpl, config.devices.intermediate_coupler)):
-        bar = 2.0 * (cfg.length + cfg.pivot_setback)
-        add(f"{name} swing stop", math.sqrt(2 * 2 * cp[_dev.CP_KS] / bar**2 / m_cb))
-        c_rot = cp[_dev.CP_MU] * max(cp[_dev.CP_FOV], cp[_dev.CP_FCT]) * cp[_dev.CP_RP] / _dev.PIVOT_FRICTION_RATE
-        if c_rot > 0:
-            add(f"{name} pivot friction", 0.0, c_rot * (1.0 / i_yaw + 2 * 2.0 / (bar**2 * m_cb)))
-    # car ends: the elastic (unloading) stiffness K_el of Eq. 10 at the aligned overlap, with the
-    # velocity factor of an approach at the impact speed; friction mu P_max / v_reg
-    for name, cep, poly in ce_params:
-        s = np.zeros(_dev.CAR_END_NSTATE)
-        eo = np.zeros(_dev.CAR_END_NOUT)
-        nv = poly.shape[0]
-        pp = np.zeros((_MAX_POLY, 2))
-        pp[:nv] = poly
-        _dev.car_end_contact(cep, pp, nv, pp, nv, 0.0, 0.0, 1e-4, config.scenario.impact_speed, 0.0, 0.0, s,
-                             np.zeros((3, 2 * _MAX_POLY, 2)), eo)
-        if s[_dev.ES_K] > 0:
-            w_ce = math.sqrt(2 * s[_dev.ES_K] / m_cb)  # two equal carbodies on K_el
-            add(f"{name} car end, elastic stiffness", w_ce,
-                2.0 * config.car_ends.contact_damping_ratio * w_ce)
-        add(f"{name} car-end friction (mu P_max / v_reg)", 0.0,
-            2 * cep[_dev.EP_MU] * cep[_dev.EP_PMAX] / cep[_dev.EP_VREG] / m_cb, "car_ends.friction_regularisation_speed")
-    return out
