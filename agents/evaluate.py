@@ -40,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import optuna_search  # noqa: E402
 import train_sb3  # noqa: E402
-from crash_env.benchmark import DEFAULT_FAILURE_TCSS  # noqa: E402
+from crash_env.benchmark import FAILURE_TCSS  # noqa: E402
 
 METHODS = ("random", "tpe", "gp", "cmaes", "ppo", "sac")
 ROOT = Path(__file__).resolve().parents[1]
@@ -66,7 +66,7 @@ def run_optuna(method: str, budget: int, seed: int, env_kw: dict, *, with_design
     base = resolve_config(env_kw.get("config", "paper"), env_kw.get("overrides"))
     n_startup = min(10, max(1, budget // 4))
     study = optuna.create_study(sampler=optuna_search.make_sampler(method, seed, n_startup=n_startup))
-    objective = optuna_search.make_objective(space, base, failure_tcss=env_kw.get("failure_tcss", DEFAULT_FAILURE_TCSS),
+    objective = optuna_search.make_objective(space, base, failure_tcss=env_kw.get("failure_tcss", FAILURE_TCSS),
                                              two_objective=False)
     study.optimize(objective, n_trials=budget)
     trials = sorted(study.trials, key=lambda t: t.number)
@@ -90,7 +90,7 @@ def run_rl(method: str, budget: int, seed: int, env_kw: dict, out: Path, n_envs:
         hp["learning_starts"] = min(hp.get("learning_starts", 64), max(1, budget // 4))
     log: list = []
     train_sb3.train(settings, out / f"{method}-seed{seed}", design_log=log, quiet=True)
-    fail = env_kw.get("failure_tcss", DEFAULT_FAILURE_TCSS)
+    fail = env_kw.get("failure_tcss", FAILURE_TCSS)
     return [r["tcss"] if r["tcss"] is not None else fail for r in log]
 
 

@@ -55,7 +55,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from crash_env.benchmark import DEFAULT_FAILURE_TCSS
+from crash_env.benchmark import FAILURE_TCSS
 from crash_env.storage import HEARTBEAT_S, open_storage  # the studies' storages: one opener
 
 SAMPLERS = ("tpe", "gp", "cmaes", "random", "nsga2")
@@ -194,8 +194,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--n-startup", type=int, default=10, help="random trials before TPE/GP/CMA-ES model (default 10)")
     p.add_argument("--population", type=int, default=20, help="NSGA-II population (default 20)")
     p.add_argument("--two-objective", action="store_true", help="TCSS and leading-car acceleration (implied by nsga2)")
-    p.add_argument("--failure-tcss", type=float, default=DEFAULT_FAILURE_TCSS,
-                   help=f"TCSS charged to a failed run (default {DEFAULT_FAILURE_TCSS:g})")
+    p.add_argument("--failure-tcss", type=float, default=FAILURE_TCSS,
+                   help=f"TCSS charged to a failed run (default {FAILURE_TCSS:g})")
     p.add_argument("--heartbeat", type=float, default=HEARTBEAT_S,
                    help=f"RDB storages: heartbeat interval in s (default {HEARTBEAT_S}); a trial is stale "
                         "(its worker presumed dead, the trial failed and retried) after twice that")

@@ -1,4 +1,4 @@
-"""Time of the baseline commands of docs/design-search.md at their default budgets (issue 17).
+"""Time of the baseline commands of docs/design-search.md at their default budgets.
 
     .venv/bin/python benchmarks/baselines.py [--json PATH] [--only NAME ...]
 

@@ -1,4 +1,4 @@
-"""Agreement of fidelity "fast" with "paper" on what a design search cares about (issue 17).
+"""Agreement of fidelity "fast" with "paper" on what a design search cares about.
 
     .venv/bin/python benchmarks/fidelity.py [--per-space 22] [--seed 17] [--threads 2]
 

@@ -1,4 +1,4 @@
-"""crash_env benchmark suite: one run, one table, one JSON (issue 8).
+"""crash_env benchmark suite: one run, one table, one JSON.
 
     .venv/bin/python benchmarks/run.py [--quick] [--skip-baselines] [--json benchmarks/results.json] [--reps 3]
 
@@ -197,7 +197,7 @@ def bench_designs(reps: int) -> dict:
 
 
 def bench_rail_modes(reps: int) -> dict:
-    """The rail mode count against the converged result (issue 17 item 3): the paper scenario,
+    """The rail mode count against the converged result: the paper scenario,
     both intermediate-coupler overload modes, with rail modes down to one sleeper bay at a quarter
     of the step (the reference: every mode well inside the step's stability, omega dt <= 0.25),
     one bay at the paper step (the former default) and two bays, Zhai's N_k = l / (2 l_s), at the

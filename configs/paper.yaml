@@ -305,7 +305,7 @@ tcss:                           # paper Eq. 24-25; limits from EN 15227 [ref doc
                                 # moving: the literal reading; docs/VALIDATION.md shows both sums
   crush_reading: per_vehicle    # [docs/model.md 7] each vehicle's own end: ends in series at one force, same type
                                 # and law, so half the pair's approach each; approach: the whole approach for
-                                # both vehicles (reading before issue 13: one crush counted twice)
+                                # both vehicles (one crush counted twice, as a model lumping both ends reads it)
 
 verdicts:                       # pass / fail besides the TCSS; a failed one is the run's failure status
   derailment_lift_fraction: 1.0 # [ref docs/references.md 5.3] the flange height itself: a wheel above it has

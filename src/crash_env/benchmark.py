@@ -33,7 +33,7 @@ from .config import Config, load_config
 from .design import DesignError, DesignSpace, design_space
 from .metrics import FAILURE_TCSS
 
-__all__ = ["Problem", "problem", "CONDITIONS", "OBJECTIVES", "PENALTIES", "DEFAULT_FAILURE_TCSS",
+__all__ = ["Problem", "problem", "CONDITIONS", "OBJECTIVES", "PENALTIES", "FAILURE_TCSS",
            "failure_penalty", "constraint_values"]
 
 #: The scenario variables, in observation order: name -> (config key, unit, normalisation range,
@@ -63,13 +63,6 @@ OBJECTIVES: dict[str, tuple[str, str, str]] = {
     "lead_car_acceleration": ("m/s^2", "minimize",
                               "30 ms maximum average acceleration of the moving trainset's first car"),
 }
-
-#: TCSS charged for a run that did not end normally with the fixed penalty. It must be worse
-#: than any run that ends normally: scored runs of configs/paper.yaml (4 + 4 cars) lie between
-#: about 3 and 11 (docs/VALIDATION.md); 1000 would need
-#: every one of the eight vehicles' VSS above 120, i.e. indicators of order a hundred times their
-#: EN 15227 limits.
-DEFAULT_FAILURE_TCSS = FAILURE_TCSS
 
 #: How a failed run is charged (see :func:`failure_penalty`).
 PENALTIES = ("fixed", "worst")

@@ -69,7 +69,7 @@ from typing import Any
 
 import numpy as np
 
-from .config.base import closest, did_you_mean
+from .config.base import did_you_mean
 from .config.devices import shear_force_for  # the one rule for the shearing force
 from .config.loader import yaml_load
 
@@ -578,8 +578,7 @@ def _variable_from_mapping(name: str, spec: Any) -> tuple[Variable | None, list[
         kw = {k: spec[k] for k in ("low", "high", "log") if k in spec}
         return replace(builtin, **kw), []
     if "key" not in spec:
-        near = closest(name, BUILTIN_VARIABLES)
-        hint = f"did you mean the built-in {near!r}? " if near else ""
+        hint = did_you_mean(name, BUILTIN_VARIABLES, form="did you mean the built-in {!r}? ")
         problems.append(f"variables.{name}: not a built-in variable ({sorted(BUILTIN_VARIABLES)}); {hint}"
                         f"a variable of your own needs 'key' (a dotted config key, e.g. devices.stops.stiffness)")
         return None, problems

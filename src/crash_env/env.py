@@ -14,9 +14,9 @@ from gymnasium import spaces
 from .config import Config, ConfigError, load_config, resolve_config
 from .config.base import did_you_mean
 from .design import DesignSpace, design_space
-from .benchmark import CONDITIONS, DEFAULT_FAILURE_TCSS, PENALTIES, Problem, constraint_values, failure_penalty, problem
+from .benchmark import CONDITIONS, FAILURE_TCSS, PENALTIES, Problem, constraint_values, failure_penalty, problem
 
-__all__ = ["TrainCrashEnv", "EnvSetup", "CONTEXT", "DEFAULT_FAILURE_TCSS", "PENALTIES", "outcome", "observation_space"]
+__all__ = ["TrainCrashEnv", "EnvSetup", "CONTEXT", "FAILURE_TCSS", "PENALTIES", "outcome", "observation_space"]
 
 #: The scenario context, in observation order (one declaration: crash_env.benchmark.CONDITIONS).
 CONTEXT = CONDITIONS
@@ -40,7 +40,7 @@ def _clean(x: Any) -> Any:
 
 
 def outcome(result, design: Mapping[str, Any], scenario: Mapping[str, float], *,
-            failure_tcss: float = DEFAULT_FAILURE_TCSS, clipped: bool = False) -> tuple[float, dict]:
+            failure_tcss: float = FAILURE_TCSS, clipped: bool = False) -> tuple[float, dict]:
     """Reward and info of one simulated collision (shared by the single and the vector env).
 
     reward = -TCSS (Python float) when ``result.ok``, else ``-failure_tcss``.
@@ -332,7 +332,7 @@ class TrainCrashEnv(gym.Env):
 
     ```python
     gym.make("TrainCrash-v0", config="paper", space="table4", scenario="fixed",
-             scenario_ranges=None, failure_tcss=1000.0, overrides=None, render_mode=None,
+             scenario_ranges=None, failure_tcss=FAILURE_TCSS, overrides=None, render_mode=None,
              penalty="fixed")
     ```
 
@@ -368,7 +368,7 @@ class TrainCrashEnv(gym.Env):
     def __init__(self, config: "str | os.PathLike | Mapping | Config" = "paper",
                  space: "str | os.PathLike | Mapping | DesignSpace" = "table4",
                  scenario: str = "fixed", scenario_ranges: Mapping[str, Any] | None = None,
-                 failure_tcss: float = DEFAULT_FAILURE_TCSS, overrides: Mapping[str, Any] | None = None,
+                 failure_tcss: float = FAILURE_TCSS, overrides: Mapping[str, Any] | None = None,
                  render_mode: str | None = None, penalty: str = "fixed"):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError([f"render_mode = {render_mode!r}: must be None or one of "

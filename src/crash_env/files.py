@@ -1,5 +1,5 @@
 """Atomic file output: a reader, or a run interrupted half-way, sees the old file or the new one,
-never half of one (issue 9). Every result, plot, table and cache file goes through here."""
+never half of one. Every result, plot, table and cache file goes through here."""
 
 from __future__ import annotations
 

@@ -36,8 +36,11 @@ __all__ = [
 VSS_WEIGHTS = (0.3956, 0.3297, 0.2747)
 #: The constant of Eq. 25 as printed.
 TCSS_OFFSET = 10.0
-#: TCSS charged to a run without one (diverged, runaway, derailed) where a number is needed: the
-#: env's default failure penalty and the Optuna record of a failed study case
+#: TCSS charged to a run without one (diverged, runaway, a failed verdict) where a number is
+#: needed: the env's and the benchmark's default failure penalty and the Optuna record of a failed
+#: study case. It is worse than any run that ends normally (scored runs of configs/paper.yaml lie
+#: between about 3 and 13, docs/VALIDATION.md): 1000 would need every one of the eight vehicles'
+#: VSS above 120, i.e. indicators of order a hundred times their EN 15227 limits.
 FAILURE_TCSS = 1000.0
 
 

@@ -1,6 +1,6 @@
 """Global sensitivity over uncertain inputs: Morris screening and Sobol' indices through SALib.
 
-The machinery of issue 24's uncertainty study, independent of what the model is: a list of
+The machinery of the uncertainty study, independent of what the model is: a list of
 :class:`UncertainInput` (a name, a range, a distribution), a model that maps a sample of physical
 values ``(n, d)`` to outputs ``(n,)`` or ``(n, k)``, and SALib's samplers and estimators (Saltelli's
 extension of Sobol' sequences with the Jansen / Saltelli estimators and bootstrap confidence

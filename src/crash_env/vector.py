@@ -32,7 +32,7 @@ from gymnasium.vector.utils import batch_space
 
 from .config import Config, ConfigError
 from .design import DesignError, DesignSpace, as_array
-from .env import DEFAULT_FAILURE_TCSS, EnvSetup, observation_space
+from .env import FAILURE_TCSS, EnvSetup, observation_space
 
 __all__ = ["TrainCrashVectorEnv", "sb3_vec_env"]
 
@@ -50,7 +50,7 @@ class TrainCrashVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 1, config: "str | os.PathLike | Mapping | Config" = "paper",
                  space: "str | os.PathLike | Mapping | DesignSpace" = "table4", scenario: str = "fixed",
-                 scenario_ranges: Mapping[str, Any] | None = None, failure_tcss: float = DEFAULT_FAILURE_TCSS,
+                 scenario_ranges: Mapping[str, Any] | None = None, failure_tcss: float = FAILURE_TCSS,
                  overrides: Mapping[str, Any] | None = None, threads: int | None = None,
                  render_mode: str | None = None, penalty: str = "fixed"):
         problems = []

@@ -15,7 +15,7 @@ import pytest
 import crash_env
 from crash_env.config import ConfigError
 from crash_env.design import DesignError
-from crash_env.env import CONTEXT, DEFAULT_FAILURE_TCSS, TrainCrashEnv
+from crash_env.env import CONTEXT, FAILURE_TCSS, TrainCrashEnv
 
 
 @pytest.mark.parametrize("scenario", ["fixed", "random"])
@@ -121,7 +121,7 @@ def test_failed_run_gets_the_documented_finite_penalty(fake_sim):
     assert info["energy"]["balance_error"] is None  # no NaN leaks into info
     env = TrainCrashEnv()
     env.reset(seed=0)
-    assert env.step(np.array([1.0, 0.0, 0.0], dtype=np.float32))[1] == -DEFAULT_FAILURE_TCSS == -1000.0
+    assert env.step(np.array([1.0, 0.0, 0.0], dtype=np.float32))[1] == -FAILURE_TCSS == -1000.0
 
 
 def test_bad_actions_get_clear_errors_before_any_run(fake_sim, monkeypatch):

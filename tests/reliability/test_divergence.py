@@ -16,7 +16,7 @@ import pytest
 import crash_env
 from crash_env.core import simulation as core
 from crash_env.core.layout import DOF_X, N_RIGID
-from crash_env.env import DEFAULT_FAILURE_TCSS
+from crash_env.env import FAILURE_TCSS
 from crash_env.simulation import OK_STATUSES, SimulationError, _MESSAGES, simulate, simulate_batch
 
 from reliability_helpers import PAPER, TINY, load_agent
@@ -109,7 +109,7 @@ def test_env_pays_the_documented_finite_penalty(tiny_config):
     env = crash_env.TrainCrashEnv(config=tiny_config, overrides=DIVERGES)
     env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
-    assert reward == -DEFAULT_FAILURE_TCSS == -1000.0 and type(reward) is float
+    assert reward == -FAILURE_TCSS == -1000.0 and type(reward) is float
     assert info["status"] == "diverged" and info["penalised"] is True and info["tcss"] is None
     assert terminated is True and truncated is False and np.all(np.isfinite(obs))
     assert all(v is None or math.isfinite(v) for v in info["vss"].values())  # NaN never leaks into info

@@ -57,8 +57,12 @@ def closest(name: str, options: Iterable) -> str | None:
 
 
 
-def did_you_mean(name: str, options, otherwise: str = "") -> str:
-    """The "; did you mean 'x'?" tail of an error about a mistyped ``name`` (the option nearest to
-    it, :func:`closest`), or ``otherwise`` when none is near."""
+def did_you_mean(name: str, options, otherwise: str = "", *, path: Iterable = (),
+                 form: str = "; did you mean {!r}?") -> str:
+    """The "; did you mean 'x'?" part of an error about a mistyped ``name``: the option nearest to
+    it (:func:`closest`), written as the dotted ``path`` it sits under and itself, in ``form``;
+    ``otherwise`` when none is near."""
     near = closest(name, options)
-    return f"; did you mean {near!r}?" if near else otherwise
+    if near is None:
+        return otherwise
+    return form.format(".".join(str(p) for p in (*path, near)))

@@ -14,7 +14,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from .base import closest
+from .base import did_you_mean
 from .schema import Config
 
 __all__ = ["ConfigError", "load_config", "resolve_config", "parse_overrides", "apply_overrides", "CONFIG_DIRS",
@@ -151,10 +151,7 @@ def _format(err: dict) -> str:
     path = ".".join(str(p) for p in loc) or "<root>"
     kind = err["type"]
     if kind == "extra_forbidden":
-        keys = _keys_of(loc[:-1])
-        near = closest(loc[-1], keys)
-        hint = f"; did you mean {'.'.join(str(p) for p in loc[:-1] + [near])!r}?" if near else ""
-        return f"{path}: unknown key{hint}"
+        return f"{path}: unknown key{did_you_mean(loc[-1], _keys_of(loc[:-1]), path=loc[:-1])}"
     if kind == "missing":
         return f"{path}: missing key (required{_unit(loc)})"
     if kind == "value_error" and err.get("ctx", {}).get("error") is not None:
@@ -205,8 +202,7 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
                 key: Any = int(part)
             elif isinstance(node, dict):
                 if part not in node:
-                    near = closest(part, node)
-                    hint = f"; did you mean {'.'.join(parts[:depth] + [near])!r}?" if near else ""
+                    hint = did_you_mean(part, node, path=parts[:depth])
                     problems.append(f"override {path!r}: no key {where!r}{hint}")
                     break
                 key = part
@@ -265,8 +261,6 @@ def _read_yaml(path: Path, _seen: tuple = ()) -> dict:
         hint = (f"; the named configs {names} work from any directory (e.g. config={names[0]!r})"
                 if names else "")
         if names and _is_bare_name(str(path)):
-            from .base import did_you_mean
-
             hint = f"; nor is it a named config ({names}{did_you_mean(str(path), names)})"
         raise ConfigError([f"config file {str(path)!r} does not exist{where}{hint}"])
     try:

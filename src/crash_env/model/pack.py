@@ -374,7 +374,7 @@ def _cars_at_rest(config: Config, cars, tm, rigid: bool, nk: int, nsl: int, cont
     of one type share their matrices; cars of one type, heading and tables their rest state."""
     ov, ol, ns = _offsets(nk, nsl)
     nc = len(cars)
-    tables, table_keys, ws_table = contact.tables, contact.table_keys, contact.ws_table
+    tables, ws_table = contact.tables, contact.ws_table
     n_track = 2 * nk + nsl
     heading = np.array([float(c.heading) for c in cars])
     mass = np.ones((nc, ns))

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config.base import closest
+from ..config.base import did_you_mean
 
 __all__ = [
     "ProfileError",
@@ -331,8 +331,7 @@ def _resample(y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _near(name: str, known) -> str:
-    near = closest(name, known)
-    hint = f"did you mean {near!r}? " if near else ""
+    hint = did_you_mean(name, known, form="did you mean {!r}? ")
     return f"{hint}known names: {', '.join(sorted(known))}, or the path of a two-column file (mm)"
 
 
