@@ -1,12 +1,10 @@
 """Every baseline at an equal simulation budget: best TCSS against number of simulations.
 
-    python agents/evaluate.py --budget 200 --seeds 0 1 2
-    python agents/evaluate.py --budget 40 --methods random tpe ppo --config small
-    python agents/evaluate.py --reference          # the benchmark's reference scores (agents/reference.py)
-    python agents/evaluate.py --render-reference   # docs/benchmark.md and README block from the JSON
+    python -m agents.evaluate --budget 200 --seeds 0 1 2
+    python -m agents.evaluate --budget 40 --methods random tpe ppo --config small
 
 Methods: ``random``, ``tpe``, ``gp``, ``cmaes`` (Optuna samplers as in
-``agents/optuna_search.py``, in-memory studies), ``ppo``, ``sac`` (``agents/train_sb3.py`` with
+``agents.optuna_search``, in-memory studies), ``ppo``, ``sac`` (``agents.train_sb3`` with
 ``configs/agents/<algo>.yaml``, evaluation and checkpoint callbacks off). Each gets ``--budget``
 simulations per seed on the same env settings (fixed scenario by default; failed runs count as
 ``failure_tcss`` for every method). The curve of a method is the best TCSS among its first k
@@ -20,10 +18,8 @@ other method's gap to it, mean(random) - mean(method), against the seed spread, 
 the two standard deviations: they separate when the gap is larger), ``best_vs_simulations.png``
 (mean curve per method with the min-max band over seeds).
 
-``--reference`` runs the fixed protocol of ``agents/reference.py`` instead (landscape of every
-built-in space, failure share over random scenarios, random search and TPE on every offered
-space and config, ``small`` against ``paper``) and writes ``benchmarks/reference_scores.json``,
-``docs/benchmark.md`` and the generated blocks of README.md and of the env's docstring.
+The benchmark's reference scores (a fixed protocol of random search and TPE on every offered
+space and config) are ``python -m agents.reference``'s.
 """
 
 from __future__ import annotations
@@ -36,11 +32,10 @@ import statistics
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from crash_env.benchmark import DEFAULT_FAILURE_TCSS
 
-import optuna_search  # noqa: E402
-import train_sb3  # noqa: E402
-from crash_env.benchmark import DEFAULT_FAILURE_TCSS  # noqa: E402
+from . import train_sb3
+from .common import run_optuna, seed_stats, separation
 
 METHODS = ("random", "tpe", "gp", "cmaes", "ppo", "sac")
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,26 +47,6 @@ def _best_so_far(values: list[float], budget: int) -> list[float]:
         best = min(best, v)
         out.append(best)
     return out
-
-
-def run_optuna(method: str, budget: int, seed: int, env_kw: dict, *, with_designs: bool = False):
-    """TCSS of each trial in order (``with_designs``: and the trials' designs)."""
-    import optuna
-
-    import crash_env
-    from crash_env.config import resolve_config
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    space = crash_env.design_space(env_kw.get("space", "table4"))
-    base = resolve_config(env_kw.get("config", "paper"), env_kw.get("overrides"))
-    n_startup = min(10, max(1, budget // 4))
-    study = optuna.create_study(sampler=optuna_search.make_sampler(method, seed, n_startup=n_startup))
-    objective = optuna_search.make_objective(space, base, failure_tcss=env_kw.get("failure_tcss", DEFAULT_FAILURE_TCSS),
-                                             two_objective=False)
-    study.optimize(objective, n_trials=budget)
-    trials = sorted(study.trials, key=lambda t: t.number)
-    values = [t.value for t in trials]
-    return (values, [t.user_attrs["design"] for t in trials]) if with_designs else values
 
 
 def run_rl(method: str, budget: int, seed: int, env_kw: dict, out: Path, n_envs: int | None) -> list[float]:
@@ -130,15 +105,13 @@ def evaluate(methods, budget: int, seeds, env_kw: dict, out: Path, n_envs: int |
     md += [f"| {r['method']} | {r['quarter_mean']:.4f} +- {r['quarter_std']:.4f} | {r['half_mean']:.4f} +- "
            f"{r['half_std']:.4f} | {r['final_mean']:.4f} +- {r['final_std']:.4f} |" for r in rows]
     if "random" in curves and len(seeds) > 1:
-        import reference
-
         finals = {r["method"]: [c[-1] for c in curves[r["method"]]] for r in rows}
-        base = reference.seed_stats(finals["random"])
+        base = seed_stats(finals["random"])
         md += ["", "gap to random search at k = budget: mean(random) - mean(method) against the seed spread "
                "(the larger std over seeds)", "", "| method | gap | spread | separate |", "|---|---|---|---|"]
         for m in finals:
             if m != "random":
-                s = reference.separation(base, reference.seed_stats(finals[m]))
+                s = separation(base, seed_stats(finals[m]))
                 md.append(f"| {m} | {s['gap']:.4f} | {s['spread']:.4f} | {'yes' if s['separate'] else 'no'} |")
     (out / "table.md").write_text("\n".join(md) + "\n", encoding="utf-8")
     _plot(curves, budget, out / "best_vs_simulations.png")
@@ -165,7 +138,8 @@ def _plot(curves, budget, path: Path) -> None:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="python -m agents.evaluate", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--methods", nargs="+", default=list(METHODS), help=f"subset of {list(METHODS)}")
     p.add_argument("--budget", type=int, default=100, help="simulations per method and seed")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
@@ -174,39 +148,7 @@ def main(argv=None) -> int:
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="config override (repeatable)")
     p.add_argument("--n-envs", type=int, default=None, help="RL: designs per batched call (default: the YAML's)")
     p.add_argument("--out", type=Path, default=Path("runs") / "evaluate")
-    p.add_argument("--reference", action="store_true",
-                   help="run the reference protocol (agents/reference.py; under 10 min on 2 cores): writes "
-                        "benchmarks/reference_scores.json, docs/benchmark.md, the README and env-docstring blocks")
-    p.add_argument("--render-reference", action="store_true",
-                   help="rewrite docs/benchmark.md and the generated blocks from the JSON (no simulation)")
-    p.add_argument("--quick", action="store_true",
-                   help="with --reference: a tiny protocol to try the pipeline (writes --reference-json only)")
-    p.add_argument("--reference-json", type=Path, default=None,
-                   help="with --reference: where to write the JSON (default benchmarks/reference_scores.json)")
     args = p.parse_args(argv)
-    if args.reference or args.render_reference:
-        import reference
-
-        fixed = [f"--{k.replace('_', '-')}" for k in ("methods", "budget", "seeds", "config", "space", "set", "n_envs")
-                 if getattr(args, k) != p.get_default(k)]
-        if fixed:
-            p.error(f"{' '.join(fixed)}: the reference protocol fixes these (agents/reference.py PROTOCOL); "
-                    f"drop them, or run without --reference")
-
-        if args.reference and args.render_reference:
-            p.error("--reference and --render-reference: give one (--reference renders too)")
-        if args.quick and args.reference_json is None:
-            p.error("--quick: give --reference-json PATH (a quick run must not replace the reference file)")
-        if args.render_reference:
-            for path in reference.render_all(reference.read_json(args.reference_json or reference.JSON_PATH)):
-                print(f"wrote {path}")
-            return 0
-        data = reference.main(quick=args.quick, json_path=args.reference_json or reference.JSON_PATH,
-                              render=not args.quick)
-        print(reference.render_readme_block(data))
-        return 0
-    if args.quick or args.reference_json is not None:
-        p.error("--quick and --reference-json go with --reference")
     bad = [m for m in args.methods if m not in METHODS]
     problems = [f"--methods {bad}: must be among {list(METHODS)}"] if bad else []
     if args.budget < 2:

@@ -1,8 +1,8 @@
 """Optuna design search over TrainCrash-v0's design space.
 
-    python agents/optuna_search.py --sampler tpe --n-trials 200
-    python agents/optuna_search.py --sampler nsga2 --n-trials 400 --study-name mo   # two objectives
-    python agents/optuna_search.py --storage postgresql://user@host/db --n-workers 4   # many machines
+    python -m agents.optuna_search --sampler tpe --n-trials 200
+    python -m agents.optuna_search --sampler nsga2 --n-trials 400 --study-name mo   # two objectives
+    python -m agents.optuna_search --storage postgresql://user@host/db --n-workers 4   # many machines
 
 Samplers (set explicitly, with their options, because Optuna 5 changed its defaults):
 ``tpe`` (multivariate TPE), ``gp`` (Gaussian process, ``deterministic_objective=True``: the
@@ -180,7 +180,8 @@ def _overrides(items):
 
 
 def parse_args(argv=None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="python -m agents.optuna_search", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--sampler", default="tpe", help=f"one of {list(SAMPLERS)} (default tpe)")
     p.add_argument("--n-trials", type=int, default=100, help="finished trials the study should reach (total)")
     p.add_argument("--space", default="table4", help="design space: table4, free or a YAML file")

@@ -1,8 +1,8 @@
 """Train a Stable-Baselines3 agent (PPO or SAC) on TrainCrash-v0.
 
-    python agents/train_sb3.py configs/agents/ppo.yaml
-    python agents/train_sb3.py configs/agents/sac.yaml --scenario random --timesteps 20000
-    python agents/train_sb3.py configs/agents/ppo.yaml --set training.n_envs=4 --set env.config=small
+    python -m agents.train_sb3 configs/agents/ppo.yaml
+    python -m agents.train_sb3 configs/agents/sac.yaml --scenario random --timesteps 20000
+    python -m agents.train_sb3 configs/agents/ppo.yaml --set training.n_envs=4 --set env.config=small
 
 The training env is the native batched vector env behind an SB3 ``VecEnv`` adapter
 (``crash_env.vector.sb3_vec_env``: ``n_envs`` designs per parallel compiled call), under
@@ -63,7 +63,7 @@ def _closest(name, options):
 def _algo_class(name: str):
     from crash_env.extras import require
 
-    sb3 = require("stable_baselines3", "agents/train_sb3.py")
+    sb3 = require("stable_baselines3", "python -m agents.train_sb3")
 
     return {"ppo": sb3.PPO, "sac": sb3.SAC}[name]
 
@@ -177,7 +177,7 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
     """Train as ``settings`` say; write the outputs to ``out``; return a summary dict."""
     from crash_env.extras import require
 
-    require("stable_baselines3", "agents/train_sb3.py")
+    require("stable_baselines3", "python -m agents.train_sb3")
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.logger import Logger, make_output_format
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
@@ -255,7 +255,8 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="python -m agents.train_sb3", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("settings", type=Path, nargs="?", help="agent YAML (configs/agents/ppo.yaml, sac.yaml)")
     p.add_argument("--algo", choices=ALGOS, default=None)
     p.add_argument("--scenario", choices=("fixed", "random"), default=None)

@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/baselines.py [--json PATH] [--only NAME ...]
 
 Each command of the docs' "Baselines (`agents/` ...)" block is run as a user runs it: a
-subprocess ``sys.executable agents/<script>.py`` with its real arguments, from the repository
+subprocess ``sys.executable -m agents.<module>`` with its real arguments, from the repository
 root, but at two small budgets, each into its own temporary ``--out`` folder (a fresh SQLite
 study, so ``--n-trials`` counts from zero; removed afterwards), plots and progress off where the
 script allows (``--no-plots``, ``--no-progress``; SB3's bar is off on a non-terminal anyway).
@@ -64,20 +64,20 @@ RUN_TIMEOUT_S = 600.0
 #: rollouts of 16 x 8 simulations, about two thirds of the total; SAC's gradient steps, from
 #: learning_starts = 64 on, one per 4 simulations, cost milliseconds against 0.25 s a simulation).
 COMMANDS: list[dict[str, Any]] = [
-    {"name": "optuna_tpe", "doc": "python agents/optuna_search.py --sampler tpe --n-trials 200",
+    {"name": "optuna_tpe", "doc": "python -m agents.optuna_search --sampler tpe --n-trials 200",
      "kind": "optuna", "budget_flag": "--n-trials", "budgets": (4, 12), "needs": ("optuna",),
      "extra": ["--no-plots", "--no-progress"]},
-    {"name": "optuna_nsga2", "doc": "python agents/optuna_search.py --sampler nsga2 --n-trials 400",
+    {"name": "optuna_nsga2", "doc": "python -m agents.optuna_search --sampler nsga2 --n-trials 400",
      "kind": "optuna", "budget_flag": "--n-trials", "budgets": (4, 12), "needs": ("optuna",),
      "extra": ["--no-plots", "--no-progress"]},
-    {"name": "optuna_resume_db", "doc": "python agents/optuna_search.py --storage postgresql://u@host/db --n-workers 4",
+    {"name": "optuna_resume_db", "doc": "python -m agents.optuna_search --storage postgresql://u@host/db --n-workers 4",
      "skip": "needs a PostgreSQL server (postgresql://u@host/db) and resumes a study; per trial it costs what "
              "optuna_tpe costs, spread over 4 worker processes"},
-    {"name": "ppo_random", "doc": "python agents/train_sb3.py configs/agents/ppo.yaml --scenario random",
+    {"name": "ppo_random", "doc": "python -m agents.train_sb3 configs/agents/ppo.yaml --scenario random",
      "kind": "sb3", "budget_flag": "--timesteps", "budgets": (128, 256), "needs": ("stable_baselines3", "torch")},
-    {"name": "sac", "doc": "python agents/train_sb3.py configs/agents/sac.yaml",
+    {"name": "sac", "doc": "python -m agents.train_sb3 configs/agents/sac.yaml",
      "kind": "sb3", "budget_flag": "--timesteps", "budgets": (16, 64), "needs": ("stable_baselines3", "torch")},
-    {"name": "evaluate", "doc": "python agents/evaluate.py --budget 200 --seeds 0 1 2",
+    {"name": "evaluate", "doc": "python -m agents.evaluate --budget 200 --seeds 0 1 2",
      "kind": "evaluate", "budget_flag": "--budget", "budgets": (4, 12),
      "needs": ("optuna", "stable_baselines3", "torch", "matplotlib")},
 ]
@@ -173,8 +173,8 @@ def _seeds(argv: list[str]) -> list[str]:
 
 
 def _sb3_settings(argv: list[str]) -> dict:
-    """n_envs, n_steps and total_timesteps of a train_sb3.py command (YAML, then its flags)."""
-    y = _agent_yaml(ROOT / argv[1])
+    """n_envs, n_steps and total_timesteps of an agents.train_sb3 command (YAML, then its flags)."""
+    y = _agent_yaml(ROOT / next(a for a in argv if a.endswith(".yaml")))
     tr, hp = dict(y.get("training") or {}), dict(y.get("hyperparameters") or {})
     default = _literal(ROOT / "agents" / "train_sb3.py", "DEFAULT_TRAINING")
     return {"algo": y.get("algo", "ppo"), "n_envs": int(tr.get("n_envs", default["n_envs"])),
@@ -183,7 +183,7 @@ def _sb3_settings(argv: list[str]) -> dict:
 
 
 def evaluate_simulations(budget: int, methods, ppo: dict, sac: dict) -> int:
-    """Simulations of one seed of agents/evaluate.py at ``budget`` (its run_rl rules)."""
+    """Simulations of one seed of agents.evaluate at ``budget`` (its run_rl rules)."""
     n = 0
     for m in methods:
         if m == "ppo":
@@ -213,8 +213,8 @@ def plan(cmd: dict) -> dict:
                  sims=rule, n_envs=s["n_envs"])
     else:
         methods = list(_literal(ROOT / "agents" / "evaluate.py", "METHODS"))
-        ppo = _sb3_settings(["agents/train_sb3.py", "configs/agents/ppo.yaml"])
-        sac = _sb3_settings(["agents/train_sb3.py", "configs/agents/sac.yaml"])
+        ppo = _sb3_settings(["-m", "agents.train_sb3", "configs/agents/ppo.yaml"])
+        sac = _sb3_settings(["-m", "agents.train_sb3", "configs/agents/sac.yaml"])
         b = int(_flag(argv, "--budget"))
         seeds = _seeds(argv) or [str(x) for x in _literal_default(ROOT / "agents" / "evaluate.py", "--seeds")]
         rule = lambda budget: evaluate_simulations(budget, methods, ppo, sac)  # noqa: E731

@@ -1,7 +1,8 @@
 """The import contract of pyproject.toml ([tool.importlinter]): the layers of the package in one
 direction, ``crash_env.core`` importing nothing of the package outside itself and nothing heavier
-than numpy and numba, ``config`` and ``design`` importing no model; and no import cycle between
-any two modules. import-linter comes with the [test] extra; CI must run these checks."""
+than numpy and numba, ``config`` and ``design`` importing no model; the baselines of ``agents/``
+in one direction over the package, which imports none of them; and no import cycle between any
+two modules of either. import-linter comes with the [test] extra; CI must run these checks."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ missing = pytest.mark.skipif(
 
 def _env() -> dict:
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     return env
 
 
@@ -44,11 +45,19 @@ def test_core_contract_names_every_other_top_level_module():
     assert set(core["forbidden_modules"]) == tops - {"crash_env.core"}
 
 
+def test_agents_contract_names_every_agents_module():
+    """A new module of agents/ must take its place in the agents layers (else it could import anything)."""
+    contracts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"]
+    (agents,) = [c for c in contracts if c["id"] == "agents"]
+    named = {m.strip() for layer in agents["layers"] for m in layer.split("|")}
+    assert named == {p.stem for p in (ROOT / "agents").glob("*.py") if p.stem != "__init__"}
+
+
 @missing
 def test_no_import_cycle_between_any_two_modules():
     code = (
         "import grimp\n"
-        "g = grimp.build_graph('crash_env')\n"
+        "g = grimp.build_graph('crash_env', 'agents')\n"
         "bad = sorted({tuple(sorted((m, i))) for m in g.modules for i in g.find_modules_directly_imported_by(m)\n"
         "              if g.find_shortest_chain(importer=i, imported=m) is not None})\n"
         "print(bad)\n"

@@ -1,4 +1,4 @@
-# PPO on TrainCrash-v0 (agents/train_sb3.py). One step = one collision: every episode has length 1,
+# PPO on TrainCrash-v0 (python -m agents.train_sb3). One step = one collision: every episode has length 1,
 # so gamma and gae_lambda have no effect (advantage = reward - V(context)); each update uses
 # n_steps * n_envs simulations.
 algo: ppo

@@ -1,4 +1,4 @@
-# SAC on TrainCrash-v0 (agents/train_sb3.py). Episodes of length 1: the bootstrap is always
+# SAC on TrainCrash-v0 (python -m agents.train_sb3). Episodes of length 1: the bootstrap is always
 # zeroed by done, so gamma has no effect; the first learning_starts simulations are random designs.
 algo: sac
 env:

@@ -19,8 +19,9 @@ ENV_OVERRIDES = ("env.overrides={trainsets.moving.cars: " + CAR + ", trainsets.s
                  + ", scenario.end_time: 0.1}")
 
 
-def run(script: str, *args: str, ok: bool = True, timeout: int = 300) -> subprocess.CompletedProcess:
-    out = subprocess.run([sys.executable, str(ROOT / "agents" / script), *args], capture_output=True, text=True,
+def run(module: str, *args: str, ok: bool = True, timeout: int = 300) -> subprocess.CompletedProcess:
+    """``python -m agents.<module> args`` from the repository root."""
+    out = subprocess.run([sys.executable, "-m", f"agents.{module}", *args], capture_output=True, text=True,
                          cwd=ROOT, timeout=timeout)
     if ok:
         assert out.returncode == 0, out.stderr[-3000:]
@@ -35,12 +36,12 @@ def complete_rows(path: Path) -> list[dict]:
 @pytest.mark.slow
 def test_optuna_search_two_workers_then_resume(tmp_path):
     out = tmp_path / "tpe"
-    run("optuna_search.py", "--sampler", "tpe", "--n-trials", "2", "--n-startup", "1", "--n-workers", "2",
+    run("optuna_search", "--sampler", "tpe", "--n-trials", "2", "--n-startup", "1", "--n-workers", "2",
         "--out", str(out), *SETS)
     first = complete_rows(out / "trials.csv")
     assert len(first) >= 2
     # resume: the same study, one more trial to reach 3 (or none, if two workers overshot)
-    res = run("optuna_search.py", "--sampler", "tpe", "--n-trials", str(len(first) + 1), "--n-startup", "1",
+    res = run("optuna_search", "--sampler", "tpe", "--n-trials", str(len(first) + 1), "--n-startup", "1",
               "--out", str(out), *SETS)
     rows = complete_rows(out / "trials.csv")
     assert len(rows) == len(first) + 1
@@ -56,7 +57,7 @@ def test_optuna_search_two_workers_then_resume(tmp_path):
 @pytest.mark.slow
 def test_optuna_nsga2_two_objectives(tmp_path):
     out = tmp_path / "mo"
-    run("optuna_search.py", "--sampler", "nsga2", "--n-trials", "3", "--population", "2", "--out", str(out), *SETS)
+    run("optuna_search", "--sampler", "nsga2", "--n-trials", "3", "--population", "2", "--out", str(out), *SETS)
     rows = complete_rows(out / "trials.csv")
     assert len(rows) == 3
     assert all(float(r["leading_car_acceleration"]) > 0 for r in rows)
@@ -72,7 +73,7 @@ def test_optuna_nsga2_two_objectives(tmp_path):
 ])
 def test_train_sb3_end_to_end(tmp_path, algo, extra):
     out = tmp_path / algo
-    res = run("train_sb3.py", str(ROOT / "configs" / "agents" / f"{algo}.yaml"), "--timesteps", "4", "--n-envs", "2",
+    res = run("train_sb3", str(ROOT / "configs" / "agents" / f"{algo}.yaml"), "--timesteps", "4", "--n-envs", "2",
               "--set", "training.eval_freq=4", "--set", "training.checkpoint_freq=4", "--set", ENV_OVERRIDES,
               *extra, "--out", str(out))
     summary = json.loads((out / "summary.json").read_text())
@@ -93,7 +94,7 @@ def test_train_sb3_end_to_end(tmp_path, algo, extra):
 @pytest.mark.slow
 def test_evaluate_equal_budgets(tmp_path):
     out = tmp_path / "eval"
-    res = run("evaluate.py", "--methods", "random", "cmaes", "ppo", "--budget", "2", "--seeds", "0",
+    res = run("evaluate", "--methods", "random", "cmaes", "ppo", "--budget", "2", "--seeds", "0",
               "--n-envs", "2", "--out", str(out), *SETS)
     assert "| random |" in res.stdout and "| ppo |" in res.stdout
     with open(out / "curves.csv", newline="") as fh:
@@ -105,17 +106,17 @@ def test_evaluate_equal_budgets(tmp_path):
 
 
 def test_bad_flags_are_refused_before_any_simulation(tmp_path):
-    r = run("optuna_search.py", "--sampler", "tpee", "--n-trials", "0", "--out", str(tmp_path), ok=False)
+    r = run("optuna_search", "--sampler", "tpee", "--n-trials", "0", "--out", str(tmp_path), ok=False)
     assert r.returncode == 2
     assert "--sampler 'tpee': must be one of" in r.stderr and "--n-trials 0: must be >= 1" in r.stderr
-    r = run("optuna_search.py", "--space", "tabel4", "--out", str(tmp_path / "x"), ok=False)
+    r = run("optuna_search", "--space", "tabel4", "--out", str(tmp_path / "x"), ok=False)
     assert r.returncode != 0 and "did you mean 'table4'" in r.stderr
-    r = run("train_sb3.py", str(ROOT / "configs" / "agents" / "ppo.yaml"), "--set", "hyperparameters.learnin_rate=1e-3",
+    r = run("train_sb3", str(ROOT / "configs" / "agents" / "ppo.yaml"), "--set", "hyperparameters.learnin_rate=1e-3",
             "--set", "training.n_env=2", ok=False)
     assert r.returncode != 0
     assert "hyperparameters.learnin_rate: not a PPO argument; did you mean 'learning_rate'?" in r.stderr
     assert "training.n_env: unknown key; did you mean 'n_envs'?" in r.stderr
-    r = run("evaluate.py", "--methods", "random", "dqn", "--budget", "1", ok=False)
+    r = run("evaluate", "--methods", "random", "dqn", "--budget", "1", ok=False)
     assert r.returncode == 2 and "['dqn']: must be among" in r.stderr and "--budget 1: must be >= 2" in r.stderr
 
 

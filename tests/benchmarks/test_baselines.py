@@ -6,16 +6,9 @@ the default's simulation count; these check that line and the counts PPO and SAC
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from benchmarks.baselines import (  # noqa: E402
+from benchmarks.baselines import (
     evaluate_simulations,
     extrapolate,
     fit_line,

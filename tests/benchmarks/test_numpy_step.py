@@ -8,23 +8,19 @@ agree to round-off. Timing is the benchmark's business, not asserted here.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from benchmarks.numpy_step import compiled_run, forces_numpy, relative_difference, run_numpy
+
+import crash_env
+from crash_env.core import devices as dv
+from crash_env.core import simulation as S
+from crash_env.model.pack import pack
+
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from benchmarks.numpy_step import compiled_run, forces_numpy, relative_difference, run_numpy  # noqa: E402
-
-import crash_env  # noqa: E402
-from crash_env.core import devices as dv  # noqa: E402
-from crash_env.core import simulation as S  # noqa: E402
-from crash_env.model.pack import pack  # noqa: E402
-
 SMALL = ROOT / "configs" / "small.yaml"
 N = 20
 TOL = 1e-9

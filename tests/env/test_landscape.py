@@ -4,7 +4,7 @@
 (zero action, its categorical at CENTRE_CHOICES) and, per variable, the centre with that variable alone at the low end of its search
 range (a categorical: its other choice); a variable that does not move the TCSS there gets a
 second run at the high end before it is declared dead. ``free``'s variables are ``extended``'s
-(same ranges) around a nearly equal centre; ``python agents/evaluate.py --reference`` sweeps it
+(same ranges) around a nearly equal centre; ``python -m agents.reference`` sweeps it
 too (benchmarks/reference_scores.json, ``landscape``).
 """
 

@@ -34,17 +34,3 @@ def no_simulation():
         mp.setattr(core, "run", refuse)
         mp.setattr(core, "run_batch", refuse)
         yield
-
-
-def load_agent(name: str):
-    """An agent script of agents/ (not a package) imported as a module."""
-    import importlib.util
-    import sys
-
-    key = f"crash_env_agents_{name}"
-    if key not in sys.modules:
-        spec = importlib.util.spec_from_file_location(key, ROOT / "agents" / f"{name}.py")
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[key] = mod
-        spec.loader.exec_module(mod)
-    return sys.modules[key]

@@ -1,6 +1,6 @@
 """Distributed search (issue 9, part 4): one Optuna study, several worker processes of
-agents/optuna_search.py on a real PostgreSQL server (started by .ci/run on loopback, URL in
-CRASH_ENV_TEST_POSTGRES_URL); one worker is killed (SIGKILL) in the middle of a trial. The
+``python -m agents.optuna_search`` on a real PostgreSQL server (started by .ci/run on loopback,
+URL in CRASH_ENV_TEST_POSTGRES_URL); one worker is killed (SIGKILL) in the middle of a trial. The
 heartbeat marks that trial FAIL, RetryHeartbeatStaleTrialCallback queues the same design again,
 another worker runs it, and the study ends with exactly the requested number of COMPLETE trials:
 none lost, none duplicated. The embedded default storage (SQLite) resumes after a killed run.
@@ -29,13 +29,12 @@ pytestmark = pytest.mark.filterwarnings("ignore::optuna.exceptions.ExperimentalW
 from reliability_helpers import ROOT, TINY_SETS
 
 URL = os.environ.get("CRASH_ENV_TEST_POSTGRES_URL")
-SCRIPT = str(ROOT / "agents" / "optuna_search.py")
 N_TRIALS = 16
 
 
 def _agent(*args: str) -> list[str]:
-    return [sys.executable, SCRIPT, "--sampler", "random", "--space", "table4", "--heartbeat", "1", "--no-plots",
-            *TINY_SETS, *args]
+    return [sys.executable, "-m", "agents.optuna_search", "--sampler", "random", "--space", "table4", "--heartbeat",
+            "1", "--no-plots", *TINY_SETS, *args]
 
 
 def _kill_one_mid_trial(url: str, study_name: str, procs, n_params: int = 3,

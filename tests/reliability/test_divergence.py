@@ -19,7 +19,8 @@ from crash_env.core.layout import DOF_X, N_RIGID
 from crash_env.env import DEFAULT_FAILURE_TCSS
 from crash_env.simulation import OK_STATUSES, SimulationError, _MESSAGES, simulate, simulate_batch
 
-from reliability_helpers import PAPER, TINY, load_agent
+from agents import optuna_search
+from reliability_helpers import PAPER, TINY
 
 FAILURE_STATUSES = tuple(s for s in _MESSAGES if s not in OK_STATUSES)
 #: schema-valid but unphysical values that end in each failure status (found by the config fuzz
@@ -125,7 +126,6 @@ def test_env_pays_the_documented_finite_penalty(tiny_config):
 def test_optuna_records_failed_runs_as_penalised(tiny_config):
     import optuna
 
-    optuna_search = load_agent("optuna_search")
     base = crash_env.load_config(tiny_config, DIVERGES)
     space = crash_env.design_space("table4")
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))

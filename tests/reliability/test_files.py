@@ -14,7 +14,7 @@ import pytest
 import crash_env
 from crash_env.simulation import simulate
 
-from reliability_helpers import load_agent
+from agents import optuna_search
 
 
 class Interrupted(Exception):
@@ -103,7 +103,6 @@ def test_plots_interrupted_leave_no_partial_png_and_rerun_writes_all(result, tmp
 def test_search_outputs_interrupted_keep_the_previous_files(tmp_path, tiny_config, monkeypatch):
     import optuna
 
-    optuna_search = load_agent("optuna_search")
     out = tmp_path / "search"
     out.mkdir()
     space = crash_env.design_space("table4")

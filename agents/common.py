@@ -1,0 +1,50 @@
+"""What the equal-budget comparison (``agents.evaluate``) and the reference scores
+(``agents.reference``) share: one Optuna search run in memory, and the statistics over seeds
+by which two methods are compared."""
+
+from __future__ import annotations
+
+import statistics
+
+from crash_env.benchmark import DEFAULT_FAILURE_TCSS
+
+from . import optuna_search
+
+
+def run_optuna(method: str, budget: int, seed: int, env_kw: dict, *, with_designs: bool = False):
+    """TCSS of each trial in order (``with_designs``: and the trials' designs) of an in-memory
+    Optuna study of ``budget`` trials with the sampler ``method`` (``optuna_search.make_sampler``,
+    ``n_startup_trials = min(10, max(1, budget // 4))``) on ``env_kw``'s config and space; a
+    failed run counts as ``env_kw["failure_tcss"]``."""
+    import optuna
+
+    import crash_env
+    from crash_env.config import resolve_config
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    space = crash_env.design_space(env_kw.get("space", "table4"))
+    base = resolve_config(env_kw.get("config", "paper"), env_kw.get("overrides"))
+    n_startup = min(10, max(1, budget // 4))
+    study = optuna.create_study(sampler=optuna_search.make_sampler(method, seed, n_startup=n_startup))
+    objective = optuna_search.make_objective(space, base, failure_tcss=env_kw.get("failure_tcss", DEFAULT_FAILURE_TCSS),
+                                             two_objective=False)
+    study.optimize(objective, n_trials=budget)
+    trials = sorted(study.trials, key=lambda t: t.number)
+    values = [t.value for t in trials]
+    return (values, [t.user_attrs["design"] for t in trials]) if with_designs else values
+
+
+def seed_stats(finals: list[float]) -> dict:
+    """Median, mean, standard deviation (0 for one seed), best and worst of the final best TCSS
+    per seed."""
+    return {"final": finals, "median": statistics.median(finals), "mean": statistics.fmean(finals),
+            "std": statistics.stdev(finals) if len(finals) > 1 else 0.0, "best": min(finals), "worst": max(finals)}
+
+
+def separation(random: dict, other: dict) -> dict:
+    """Gap of the means (random - other: > 0 when the other method finds lower TCSS) against the
+    seed spread (the larger standard deviation over seeds); ``separate``: gap > spread."""
+    gap = random["mean"] - other["mean"]
+    spread = max(random["std"], other["std"])
+    return {"gap": gap, "spread": spread, "separate": bool(gap > spread),
+            "ranges_disjoint": bool(other["worst"] < random["best"])}
