@@ -48,8 +48,8 @@ __all__ = ["Problem", "problem", "CONDITIONS", "OBJECTIVES", "PENALTIES", "DEFAU
 #:   height study goes on to 80 mm, twice what the standard asks a design to survive);
 #: - pitch and yaw -3..+3 mrad: the paper's pitch and yaw studies (section 4.1).
 #:
-#: The share of runs that fail over these ranges is measured by ``python agents/evaluate.py
-#: --reference`` (benchmarks/reference_scores.json, ``scenarios``; docs/benchmark.md).
+#: The share of runs that fail over these ranges is measured by ``python -m agents.reference``
+#: (benchmarks/reference_scores.json, ``scenarios``; docs/benchmark.md).
 CONDITIONS: dict[str, tuple[str, str, tuple[float, float], tuple[float, float]]] = {
     "impact_speed": ("scenario.impact_speed", "m/s", (5.0, 25.0), (10.0, 13.333333333333334)),  # 36-48 km/h (the value of paper.yaml)
     "carbody_raise": ("scenario.carbody_raise", "m", (-0.1, 0.1), (0.0, 0.04)),

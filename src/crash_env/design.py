@@ -47,8 +47,8 @@ paper's Table 4, ``stroke = energy / force`` with ``energy = 1.95e6 J``) and ``"
 ``intermediate_tube_force`` [N] (its shearing force follows), ``intermediate_tube_stroke`` [m]
 and ``car_end_peak_force`` [N]; declared with hard and recommended ranges). Every variable of
 each built-in space moves the TCSS on the configs it is offered with (:data:`OFFERED_CONFIGS`:
-``paper``); reference scores (random search, TPE) in docs/benchmark.md, from ``python
-agents/evaluate.py --reference``.
+``paper``); reference scores (random search, TPE) in docs/benchmark.md, from ``python -m
+agents.reference``.
 
 The heading coupler and anti-climber sections of the config are shared by both trainsets'
 heading ends, so a design changes both (symmetric collision).
@@ -263,7 +263,7 @@ BUILTIN_SPACES: dict[str, tuple[tuple[str, ...], float | None]] = {
 
 #: The configs each built-in space is offered with (its reference scores are given there, and
 #: every one of its variables moves the TCSS there: tests/env/test_landscape.py, measured by
-#: ``python agents/evaluate.py --reference``, docs/benchmark.md). Not ``small``: it stops at
+#: ``python -m agents.reference``, docs/benchmark.md). Not ``small``: it stops at
 #: 0.3 s, mid-collision; there only the tube forces change the TCSS and it ranks designs unlike
 #: ``paper`` (Spearman rank correlation in docs/benchmark.md): a smoke-test config.
 OFFERED_CONFIGS: dict[str, tuple[str, ...]] = {"table4": ("paper",), "free": ("paper",), "extended": ("paper",)}

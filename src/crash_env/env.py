@@ -308,7 +308,7 @@ class TrainCrashEnv(gym.Env):
     docs/benchmark.md): speed 10-13.33 m/s (36 km/h, EN 15227 scenario 1, to the paper's
     48 km/h), raise 0-0.04 m (up to EN 15227's 40 mm offset), pitch and yaw -0.003 to +0.003 rad
     (the paper's studies). How many runs fail over the defaults (the config's own design and
-    random designs) is measured by ``python agents/evaluate.py --reference`` and stated in
+    random designs) is measured by ``python -m agents.reference`` and stated in
     docs/benchmark.md ("Random contexts"; benchmarks/reference_scores.json, ``scenarios``).
 
     ``reset(options={"scenario": {...}})`` sets given values (within the normalisation ranges)
