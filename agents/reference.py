@@ -36,9 +36,11 @@ what the JSON says.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import platform
+import string
 import subprocess
 import sys
 import time
@@ -374,7 +376,29 @@ def read_json(path: Path = JSON_PATH) -> dict:
     return json.loads(Path(path).read_text(encoding="utf-8"))
 
 
-# -- rendering: docs/benchmark.md, the README block, the env docstring block ----------------------------
+# -- rendering: docs/benchmark.md and the README block, from agents/templates/benchmark.md.tmpl ------
+
+TEMPLATE_PATH = Path(__file__).resolve().parent / "templates" / "benchmark.md.tmpl"
+
+
+@functools.cache
+def templates(path: Path = TEMPLATE_PATH) -> dict[str, string.Template]:
+    """The named blocks of a template file: a line ``@@ name`` opens the block ``name``, which runs
+    to the next such line, trailing blank lines left out; the lines before the first block are notes."""
+    blocks: dict[str, list[str]] = {}
+    lines = None
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        if line.startswith("@@ "):
+            lines = blocks.setdefault(line[3:].strip(), [])
+        elif lines is not None:
+            lines.append(line)
+    return {name: string.Template("\n".join(lines).rstrip("\n")) for name, lines in blocks.items()}
+
+
+def _t(block: str, /, **values) -> str:
+    """``block`` of the template filled with ``values`` (every placeholder must be given)."""
+    return templates()[block].substitute(values)
+
 
 def _f(x, nd=2) -> str:
     return "-" if x is None else f"{x:.{nd}f}"
@@ -383,158 +407,124 @@ def _f(x, nd=2) -> str:
 def failure_line(data: dict) -> str:
     sc = data["scenarios"]
     own, rnd = sc["own_design"], sc["random_designs"]
-    modes = rnd["by_overload"]
-    split = ", ".join(f"{m['failed']} of {m['n']} {name}" for name, m in sorted(modes.items()))
-    return (f"Over {sc['n']} random contexts (seed {sc['seed']}, default ranges, `{sc['config']}`) "
-            f"{own['failed']} of {sc['n']} runs of the config's own design fail "
-            f"({own['share']:.0%}) and {rnd['failed']} of {sc['n']} of random `table4` designs "
-            f"({rnd['share']:.0%}; by intermediate overload mode: {split})")
+    split = ", ".join(_t("failure_mode", failed=m["failed"], n=m["n"], mode=name)
+                      for name, m in sorted(rnd["by_overload"].items()))
+    return _t("failure_line", n=sc["n"], seed=sc["seed"], config=sc["config"], own_failed=own["failed"],
+              own_share=f"{own['share']:.0%}", random_failed=rnd["failed"], random_share=f"{rnd['share']:.0%}",
+              split=split)
 
 
 def render_readme_block(data: dict) -> str:
     import textwrap
 
-    ref, proxy = data["reference"], data["proxy"]
-    seeds = len(next(iter(ref.values()))["seeds"])
+    ref, proxy, sc = data["reference"], data["proxy"], data["scenarios"]
     wrap = lambda text: textwrap.wrap(text, 100, break_on_hyphens=False)  # noqa: E731
     lines = [BEGIN_README]
-    lines += wrap(f"Best TCSS after the budget ({seeds} seeds, 48 km/h; lower is safer) from `{COMMAND}` "
-                  f"({data['wall_s'] / 60:.0f} min, {data['machine'].split(', ')[1]}); detail in docs/benchmark.md:")
-    lines += ["", "| space (d) | config | budget | config's design | random: median (best) | TPE: median (best) "
-                  "| gap / seed spread |", "|---|---|---|---|---|---|---|"]
+    lines += wrap(_t("readme.intro", seeds=len(next(iter(ref.values()))["seeds"]), command=COMMAND,
+                     minutes=f"{data['wall_s'] / 60:.0f}", cores=data["machine"].split(", ")[1]))
+    lines.append(_t("readme.table_head"))
     for rec in ref.values():
         s = rec["tpe_vs_random"]
-        lines.append(f"| `{rec['space']}` ({rec['dim']}) | `{rec['config']}` | {rec['budget']} | "
-                     f"{_f(rec['config_design_tcss'])} | {_f(rec['random']['median'])} ({_f(rec['random']['best'])}) | "
-                     f"{_f(rec['tpe']['median'])} ({_f(rec['tpe']['best'])}) | {_f(s['gap'])} / {_f(s['spread'])} |")
-    sep = "; ".join(f"`{r['space']}` {'yes' if r['tpe_vs_random']['separate'] else 'no'}" for r in ref.values())
-    rho = ", ".join(f"{k} {v['spearman']:.2f}" for k, v in proxy["spaces"].items())
-    sc = data["scenarios"]
-    lines += [""] + wrap(
-        f"TPE and random search separate (gap > seed spread): {sep}. "
-        + ("`small` is a faithful proxy of `paper`" if proxy["faithful"] else "`small` is a smoke-test config only")
-        + f" (Spearman rho with `paper`: {rho}). Random contexts: {sc['own_design']['failed']} of {sc['n']} runs "
-          f"of the config's design and {sc['random_designs']['failed']} of {sc['n']} of random designs fail.")
+        lines.append(_t("readme.row", space=rec["space"], dim=rec["dim"], config=rec["config"], budget=rec["budget"],
+                        config_design=_f(rec["config_design_tcss"]), random_median=_f(rec["random"]["median"]),
+                        random_best=_f(rec["random"]["best"]), tpe_median=_f(rec["tpe"]["median"]),
+                        tpe_best=_f(rec["tpe"]["best"]), gap=_f(s["gap"]), spread=_f(s["spread"])))
+    separation_ = "; ".join(_t("readme.separation", space=r["space"],
+                               separate="yes" if r["tpe_vs_random"]["separate"] else "no") for r in ref.values())
+    rho = ", ".join(_t("readme.rho", space=k, rho=f"{v['spearman']:.2f}") for k, v in proxy["spaces"].items())
+    lines += [""] + wrap(_t("readme.summary", separation=separation_,
+                            proxy=_t("readme.proxy_faithful" if proxy["faithful"] else "readme.proxy_smoke"), rho=rho,
+                            own_failed=sc["own_design"]["failed"], n=sc["n"],
+                            random_failed=sc["random_designs"]["failed"]))
     lines.append(END_README)
     return "\n".join(lines)
 
 
+def _design_text(design: dict, nd: str) -> str:
+    return ", ".join(f"{k} = {v}" if isinstance(v, str) else f"{k} = {v:{nd}}" for k, v in design.items())
+
+
 def render_doc(data: dict) -> str:
     from crash_env.benchmark import CONDITIONS
+    from crash_env.design import OFFERED_CONFIGS
 
     P = data["protocol"]
     L, S, R, X = data["landscape"], data["scenarios"], data["reference"], data["proxy"]
-    out = ["# Benchmark: scenarios, landscape, reference scores", "",
-           f"Generated by `{COMMAND}` from `benchmarks/reference_scores.json` (commit "
-           f"`{(data.get('git_commit') or '?')[:10]}`{' with local changes' if data.get('git_dirty') else ''}, "
-           f"{data['started']}, {data['machine']}, "
-           f"{data['wall_s']:.0f} s wall, load average {data['load_average']['start']:.1f} at the start and "
-           f"{data['load_average']['end']:.1f} at the end); do not edit. `{COMMAND} --render` rewrites this page and the README block from the JSON.", "",
-           "## Contextual scenarios (`scenario=\"random\"`)", "",
-           "Default `scenario_ranges` (`crash_env.benchmark.CONDITIONS`), drawn uniformly per reset:", "",
-           "| context | range | why |", "|---|---|---|"]
-    why = {"impact_speed": "EN 15227 scenario 1 (two identical units, 36 km/h), the case a design is certified "
-                           "against, up to the paper's 48 km/h (section 4.1); nothing faster: `paper` sizes its "
-                           "track section for 48 km/h, so a random-mode env scores a 48 km/h context exactly as "
-                           "the fixed-mode one",
-           "carbody_raise": "up to EN 15227 scenario 1's 40 mm vertical offset (the paper's height study goes to "
-                            "80 mm, twice what the standard asks for)",
-           "carbody_pitch": "the paper's pitch study (-3 to +3 mrad)",
-           "carbody_yaw": "the paper's yaw study (-3 to +3 mrad)"}
+    out = [_t("doc.head", command=COMMAND, commit=(data.get("git_commit") or "?")[:10],
+              dirty=_t("doc.dirty") if data.get("git_dirty") else "", started=data["started"],
+              machine=data["machine"], wall=f"{data['wall_s']:.0f}",
+              load_start=f"{data['load_average']['start']:.1f}", load_end=f"{data['load_average']['end']:.1f}")]
     for name, (key, unit, _obs, rnd) in CONDITIONS.items():
-        rng = S["ranges"][name]
-        shown = (f"{rng[0] * 3.6:.0f}-{rng[1] * 3.6:.0f} km/h" if name == "impact_speed" else
-                 f"{rng[0] * 1e3:.0f} to {rng[1] * 1e3:.0f} {'mm' if unit == 'm' else 'mrad'}")
-        out.append(f"| `{name}` (`{key}`) | {shown} | {why[name]} |")
-    own = ", ".join(f"{k} = {v}" if isinstance(v, str) else f"{k} = {v:g}" for k, v in S["config_design"].items())
-    out += ["", failure_line(data) + f". The config's design: {own}. Statuses: config's design "
-            + ", ".join(f"{k} {v}" for k, v in S["own_design"]["statuses"].items()) + "; random designs "
-            + ", ".join(f"{k} {v}" for k, v in S["random_designs"]["statuses"].items()) + ".", ""]
+        lo, hi = S["ranges"][name]
+        shown = (_t("doc.range_speed", low=f"{lo * 3.6:.0f}", high=f"{hi * 3.6:.0f}") if name == "impact_speed" else
+                 _t("doc.range_offset", low=f"{lo * 1e3:.0f}", high=f"{hi * 1e3:.0f}", unit="mm" if unit == "m" else "mrad"))
+        out.append(_t("doc.context_row", name=name, key=key, range=shown, why=_t(f"doc.why.{name}")))
+    statuses = {lab: ", ".join(f"{k} {v}" for k, v in S[lab]["statuses"].items())
+                for lab in ("own_design", "random_designs")}
+    out += [_t("doc.statuses", failure_line=failure_line(data), design=_design_text(S["config_design"], "g"),
+               own_statuses=statuses["own_design"], random_statuses=statuses["random_designs"]), ""]
     fails = [r for lab in ("own_design", "random_designs") for r in S[lab]["runs"] if r["tcss"] is None]
     if fails:
-        out += ["Failed runs (context; design's overload mode; status):", ""]
+        out += [_t("doc.failed_head"), ""]
         for r in fails:
             c = r["scenario"]
-            out.append(f"- {c['impact_speed'] * 3.6:.1f} km/h, raise {c['carbody_raise'] * 1e3:.1f} mm, pitch "
-                       f"{c['carbody_pitch'] * 1e3:+.2f} mrad, yaw {c['carbody_yaw'] * 1e3:+.2f} mrad; "
-                       f"{r['design']['intermediate_overload']}; {r['status']}")
+            out.append(_t("doc.failed_run", speed=f"{c['impact_speed'] * 3.6:.1f}", raise_mm=f"{c['carbody_raise'] * 1e3:.1f}",
+                          pitch=f"{c['carbody_pitch'] * 1e3:+.2f}", yaw=f"{c['carbody_yaw'] * 1e3:+.2f}",
+                          mode=r["design"]["intermediate_overload"], status=r["status"]))
         out.append("")
-    out += ["The intermediate overload mode is part of the `table4` action, so whether a run fails depends on "
-            "the design as well as the context (the split by mode above). Failed runs pay `-failure_tcss` "
-            "(default -1000) with `info[\"status\"]`; the env's Rewards section has the `worst` penalty and "
-            "why rewards should be normalised.", "",
-            "## Landscape: does every variable move the TCSS?", "",
-            f"One variable at a time from the space's centre design (zero action), at the ends of its search "
-            f"range (a choice: each option); it moves the TCSS when a level changes it by at least "
-            f"{P['min_effect']} or changes the run's status. Largest |change| of TCSS:", ""]
+    out.append(_t("doc.landscape_head", min_effect=P["min_effect"]))
+    out.append("")
     for cfg_name, spaces in L.items():
         for space_name, s in spaces.items():
-            out.append(f"- `{space_name}` on `{cfg_name}` (centre TCSS {_f(s['centre']['tcss'], 3)}): " + ", ".join(
-                f"{v} {_f(e['effect'], 3) if e['effect'] is not None else 'a failure'}"
-                + ("" if e["moves"] else " (**no effect**)") for v, e in s["variables"].items()))
-    from crash_env.design import OFFERED_CONFIGS
-
-    dead = [f"`{sp}.{v}` on `{c}`" for sp, cs in OFFERED_CONFIGS.items() for c in cs
+            effects = []
+            for v, e in s["variables"].items():
+                effect = _t("doc.effect", variable=v,
+                            effect=_f(e["effect"], 3) if e["effect"] is not None else _t("doc.effect_failure"))
+                effects.append(effect if e["moves"] else _t("doc.no_effect", effect=effect))
+            out.append(_t("doc.landscape_line", space=space_name, config=cfg_name, centre=_f(s["centre"]["tcss"], 3),
+                          effects=", ".join(effects)))
+    dead = [_t("doc.dead_variable", space=sp, variable=v, config=c) for sp, cs in OFFERED_CONFIGS.items() for c in cs
             for v, e in L.get(c, {}).get(sp, {}).get("variables", {}).items() if not e["moves"]]
-    out += ["", "Offered configs (`crash_env.design.OFFERED_CONFIGS`; tests/env/test_landscape.py checks that every "
-            "variable moves there): " + "; ".join(f"`{k}` on {', '.join(f'`{c}`' for c in v)}"
-                                                 for k, v in OFFERED_CONFIGS.items()) + ". "
-            + (("No variable is dropped: each moves the TCSS on the configs its space is offered with. ") if not dead
-               else ("**Variables that do not move the TCSS on an offered config, to be dropped from their "
-                     "space: " + ", ".join(dead) + ".** "))
-            + "On `small` (two cars per trainset, 0.3 s; not offered, below) "
-            + (", ".join(f"`{v}`" for v in X["dead_on_proxy"]) or "every variable moves it too")
-            + (" change nothing." if X["dead_on_proxy"] else "."), "",
-            "## Reference scores", "",
-            f"Fixed scenario (`paper`: 48 km/h, no offsets), best TCSS after the budget per seed, seeds "
-            f"{P['seeds']}. Random search: Optuna's `RandomSampler`, the designs of `python -m agents.evaluate "
-            f"--methods random` at the same seed, simulated in batches. TPE: `agents.evaluate`'s `tpe` "
-            f"(multivariate, `n_startup_trials = min(10, budget // 4)`). Gap = mean(random) - mean(TPE); spread = "
-            f"the larger standard deviation over seeds; they separate when gap > spread.", "",
-            "| space (d) | config | budget | config's design | random: median, mean +- std (best) | "
-            "TPE: median, mean +- std (best) | gap / spread | seed ranges disjoint |",
-            "|---|---|---|---|---|---|---|---|"]
+    offered = "; ".join(_t("doc.offered_space", space=k, configs=", ".join(f"`{c}`" for c in v))
+                        for k, v in OFFERED_CONFIGS.items())
+    on_proxy = (_t("doc.proxy_dead", variables=", ".join(f"`{v}`" for v in X["dead_on_proxy"])) if X["dead_on_proxy"]
+                else _t("doc.proxy_all_move"))
+    out.append(_t("doc.offered", offered=offered, on_proxy=on_proxy, seeds=P["seeds"],
+                  dropped=_t("doc.dropped", variables=", ".join(dead)) if dead else _t("doc.none_dropped")))
     for rec in R.values():
         r, t, s = rec["random"], rec["tpe"], rec["tpe_vs_random"]
-        out.append(f"| `{rec['space']}` ({rec['dim']}) | `{rec['config']}` | {rec['budget']} | "
-                   f"{_f(rec['config_design_tcss'], 3)} | {_f(r['median'], 3)}, {_f(r['mean'], 3)} +- {_f(r['std'], 3)} "
-                   f"({_f(r['best'], 3)}) | {_f(t['median'], 3)}, {_f(t['mean'], 3)} +- {_f(t['std'], 3)} "
-                   f"({_f(t['best'], 3)}) | {_f(s['gap'], 3)} / {_f(s['spread'], 3)} "
-                   f"({'separate' if s['separate'] else 'do not separate'}) | {'yes' if s['ranges_disjoint'] else 'no'} |")
+        out.append(_t("doc.reference_row", space=rec["space"], dim=rec["dim"], config=rec["config"],
+                      budget=rec["budget"], config_design=_f(rec["config_design_tcss"], 3),
+                      **{f"{m}_{k}": _f(x[k], 3) for m, x in (("random", r), ("tpe", t))
+                         for k in ("median", "mean", "std", "best")},
+                      gap=_f(s["gap"], 3), spread=_f(s["spread"], 3),
+                      separate=_t("doc.separate" if s["separate"] else "doc.do_not_separate"),
+                      disjoint="yes" if s["ranges_disjoint"] else "no"))
     no_ref = [f"`{k}`" for k in OFFERED_CONFIGS if k not in P["budgets"]]
     if no_ref:
-        out += ["", f"No reference scores for {', '.join(no_ref)}: its variables are `extended`'s (same ranges) with "
-                "the others at the config's values, and the run must stay under 10 minutes on 2 cores."]
-    out += ["", "Per seed (final best TCSS):", ""]
+        out.append(_t("doc.no_reference", configs=", ".join(no_ref)))
+    out += [_t("doc.per_seed_head"), ""]
     for rec in R.values():
-        out.append(f"- `{rec['space']}`/`{rec['config']}`: random "
-                   + ", ".join(_f(x, 3) for x in rec["random"]["final"]) + "; TPE "
-                   + ", ".join(_f(x, 3) for x in rec["tpe"]["final"]))
-    out += ["", "Best designs found:", ""]
+        out.append(_t("doc.per_seed", space=rec["space"], config=rec["config"],
+                      random=", ".join(_f(x, 3) for x in rec["random"]["final"]),
+                      tpe=", ".join(_f(x, 3) for x in rec["tpe"]["final"])))
+    out += [_t("doc.best_head"), ""]
     for rec in R.values():
         b = rec.get("best_found")
         if b:
-            out.append(f"- `{rec['space']}`/`{rec['config']}`: TCSS {b['tcss']:.3f} ({b['method']}, seed {b['seed']}): "
-                       + ", ".join(f"{k} = {v}" if isinstance(v, str) else f"{k} = {v:.4g}" for k, v in b["design"].items()))
+            out.append(_t("doc.best", space=rec["space"], config=rec["config"], tcss=f"{b['tcss']:.3f}",
+                          method=b["method"], seed=b["seed"], design=_design_text(b["design"], ".4g")))
     rec0 = R.get("extended/paper") or next(iter(R.values()))
-    out += ["", f"A new method compares at the same budget and seeds: `python -m agents.evaluate --space "
-            f"{rec0['space']} --budget {rec0['budget']} --seeds {' '.join(str(x) for x in P['seeds'])} --methods random tpe` "
-            f"(add yours to `METHODS`) prints the same statistics. This run took {data['timings_s']['reference']:.0f} s "
-            f"for all reference searches ({sum(len(r['seeds']) * r['budget'] * 2 for r in R.values())} simulations "
-            f"on {P['workers']} cores).", "",
-            "## Is `small` a proxy of `paper`?", "",
-            f"The first {P['proxy_sample']} random-search designs of each space, simulated on both configs "
-            f"(failed runs left out). Rule: a faithful proxy needs Spearman >= {P['proxy_min_spearman']} on every "
-            f"space, its best design among the best {P['proxy_max_rank_share']:.0%} on `paper`, and every variable "
-            f"that moves on `paper` moving on `small`.", "",
-            "| space | designs | Spearman rho (p) | small's best design ranks on paper | best on paper (action) | "
-            "best on small (action) |", "|---|---|---|---|---|---|"]
+    out.append(_t("doc.proxy_head", space=rec0["space"], budget=rec0["budget"],
+                  seeds=" ".join(str(x) for x in P["seeds"]), reference_s=f"{data['timings_s']['reference']:.0f}",
+                  simulations=sum(len(r["seeds"]) * r["budget"] * 2 for r in R.values()), workers=P["workers"],
+                  proxy_sample=P["proxy_sample"], min_spearman=P["proxy_min_spearman"],
+                  max_rank_share=f"{P['proxy_max_rank_share']:.0%}"))
     for name, s in X["spaces"].items():
-        out.append(f"| `{name}` | {s['n']} | {s['spearman']:.3f} ({s['p_value']:.2g}) | {s['small_best_rank_on_paper']} "
-                   f"of {s['n']} | {s['best_on_paper_action']} | {s['best_on_small_action']} |")
-    out += ["", ("Verdict: `small` is a faithful proxy of `paper`." if X["faithful"] else
-                 "Verdict: `small` is a **smoke-test config only** (plumbing, speed, tests), not a proxy of `paper`: "
-                 "a design search on it optimises a different landscape. No reference scores are given on it."), ""]
+        out.append(_t("doc.proxy_row", space=name, n=s["n"], spearman=f"{s['spearman']:.3f}",
+                      p_value=f"{s['p_value']:.2g}", rank=s["small_best_rank_on_paper"],
+                      best_on_paper=s["best_on_paper_action"], best_on_small=s["best_on_small_action"]))
+    out += [_t("doc.verdict_faithful" if X["faithful"] else "doc.verdict_smoke"), ""]
     return "\n".join(out)
 
 
