@@ -1,8 +1,8 @@
 """Train a Stable-Baselines3 agent (PPO or SAC) on TrainCrash-v0.
 
-    python agents/train_sb3.py configs/agents/ppo.yaml
-    python agents/train_sb3.py configs/agents/sac.yaml --scenario random --timesteps 20000
-    python agents/train_sb3.py configs/agents/ppo.yaml --set training.n_envs=4 --set env.config=small
+    python -m agents.train_sb3 configs/agents/ppo.yaml
+    python -m agents.train_sb3 configs/agents/sac.yaml --scenario random --timesteps 20000
+    python -m agents.train_sb3 configs/agents/ppo.yaml --set training.n_envs=4 --set env.config=small
 
 The training env is the native batched vector env behind an SB3 ``VecEnv`` adapter
 (``crash_env.vector.sb3_vec_env``: ``n_envs`` designs per parallel compiled call), under
@@ -37,6 +37,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from crash_env.config.base import did_you_mean
+
 ALGOS = ("ppo", "sac")
 SECTIONS = {
     "algo": None,
@@ -53,17 +55,10 @@ DEFAULT_TRAINING = {"total_timesteps": 4096, "n_envs": 8, "seed": 0, "eval_freq"
 DEFAULT_NORMALIZE = {"reward": True, "obs": False, "clip_reward": 10.0}
 
 
-def _closest(name, options):
-    import difflib
-
-    near = difflib.get_close_matches(str(name), [str(o) for o in options], n=1)
-    return f"; did you mean {near[0]!r}?" if near else ""
-
-
 def _algo_class(name: str):
     from crash_env.extras import require
 
-    sb3 = require("stable_baselines3", "agents/train_sb3.py")
+    sb3 = require("stable_baselines3", "python -m agents.train_sb3")
 
     return {"ppo": sb3.PPO, "sac": sb3.SAC}[name]
 
@@ -83,7 +78,7 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
             raise SystemExit(f"{path}: top level must be a mapping (algo, env, training, hyperparameters)")
         for k, v in raw.items():
             if k not in SECTIONS:
-                problems.append(f"{path}: {k}: unknown section{_closest(k, SECTIONS)}")
+                problems.append(f"{path}: {k}: unknown section{did_you_mean(k, SECTIONS)}")
             elif k == "algo":
                 settings["algo"] = v
             elif not isinstance(v, dict):
@@ -93,7 +88,7 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
     for dotted, value in parse_overrides(sets or []).items():
         parts = dotted.split(".", 1)
         if parts[0] not in SECTIONS:
-            problems.append(f"--set {dotted}: unknown section {parts[0]!r}{_closest(parts[0], SECTIONS)}")
+            problems.append(f"--set {dotted}: unknown section {parts[0]!r}{did_you_mean(parts[0], SECTIONS)}")
         elif parts[0] == "algo":
             settings["algo"] = value
         elif len(parts) != 2:
@@ -115,7 +110,7 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
     for section in ("env", "training", "normalize"):
         for k in settings[section]:
             if k not in SECTIONS[section]:
-                problems.append(f"{section}.{k}: unknown key{_closest(k, SECTIONS[section])}")
+                problems.append(f"{section}.{k}: unknown key{did_you_mean(k, SECTIONS[section])}")
     training = {**DEFAULT_TRAINING, **settings["training"]}
     for k in ("total_timesteps", "n_envs"):
         v = training[k]
@@ -140,7 +135,7 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
         params = set(inspect.signature(_algo_class(algo).__init__).parameters) - {"self", "policy", "env"}
         for k in settings["hyperparameters"]:
             if k not in params:
-                problems.append(f"hyperparameters.{k}: not a {algo.upper()} argument{_closest(k, params)}")
+                problems.append(f"hyperparameters.{k}: not a {algo.upper()} argument{did_you_mean(k, params)}")
     if problems:
         raise SystemExit("invalid agent settings:\n" + "\n".join(f"  - {p}" for p in problems))
     return settings
@@ -177,7 +172,7 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
     """Train as ``settings`` say; write the outputs to ``out``; return a summary dict."""
     from crash_env.extras import require
 
-    require("stable_baselines3", "agents/train_sb3.py")
+    require("stable_baselines3", "python -m agents.train_sb3")
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.logger import Logger, make_output_format
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
@@ -255,7 +250,8 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(prog="python -m agents.train_sb3", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("settings", type=Path, nargs="?", help="agent YAML (configs/agents/ppo.yaml, sac.yaml)")
     p.add_argument("--algo", choices=ALGOS, default=None)
     p.add_argument("--scenario", choices=("fixed", "random"), default=None)
