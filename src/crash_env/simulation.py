@@ -254,7 +254,7 @@ class SimResult:
     #: "sheared" or "buckled" (for the heading pair: either coupler)
     coupler_overload: tuple[str, ...] = field(default=())
     #: wheel contact evaluations whose wheelset pose lay outside the contact table and were
-    #: clamped to its edge (core info[3]); 0 in a clean run. Any of them in a run that would
+    #: clamped to its edge (the run info's RI_OFF_TABLE); 0 in a clean run. Any of them in a run that would
     #: otherwise end normally makes it a failure, status "off_table" (docs/model-notes.md, "Verdicts")
     out_of_table: int = 0
     #: per interface (same order as ``interfaces``): override indicators
@@ -477,7 +477,7 @@ def _buffers(packed, info: PackInfo):
     ni = packed.if_cars.shape[0]
     rows = info.n_steps // info.out_every + 2
     return (info.x0.copy(), info.v0.copy(), np.zeros((ni, _L.I_N)),
-            np.zeros((rows, _L.n_channels(nc, ni))), np.zeros(nc), np.zeros(nc), np.zeros(4))
+            np.zeros((rows, _L.n_channels(nc, ni))), np.zeros(nc), np.zeros(nc), np.zeros(_L.RI_N))
 
 
 def simulate(config_or_path, overrides=None, *, progress: bool = False, check: bool = False) -> SimResult:
@@ -553,9 +553,9 @@ def _run_with_progress(packed, info, x, v, ist, hist, acc, lift, inf) -> None:
         th.start()
         while th.is_alive():
             th.join(0.2)
-            bar.n = round(inf[1] * dt, 6)
+            bar.n = round(inf[_L.RI_STEPS] * dt, 6)
             bar.refresh()
-        bar.n = round(inf[1] * dt, 6)
+        bar.n = round(inf[_L.RI_STEPS] * dt, 6)
         bar.refresh()
     if error:
         raise error[0]

@@ -129,6 +129,13 @@ ST_OFF_TRACK = 4  #: a wheelset left its car's track section
 ST_DERAILED = 5  #: a wheel lifted above the derailment limit (S_FLANGE: a fraction of its flange height)
 STATUS_NAMES = ("end_time", "collision_over", "diverged", "runaway", "off_track", "derailed")
 
+# ---- run info: how the compiled loop ended (its ``info`` array) ------------------------------------
+RI_STATUS = 0  #: status code (ST_*)
+RI_STEPS = 1  #: integration steps done (kept current during the run: progress reads it)
+RI_ROWS = 2  #: history rows written
+RI_OFF_TABLE = 3  #: wheel contact evaluations clamped to the contact table's edge
+RI_N = 4
+
 # ---- history channels ------------------------------------------------------------------------------
 # a row: time [s], then CH_CAR per car, CH_IF per interface, CH_E energies, the momentum
 #: per car: carbody velocity x (global) [m/s], its acceleration [m/s^2], vertical displacement

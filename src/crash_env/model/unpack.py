@@ -34,7 +34,8 @@ class RunInfo:
 
 
 def run_info(inf: np.ndarray) -> RunInfo:
-    return RunInfo(_L.STATUS_NAMES[int(inf[0])], int(inf[1]), int(inf[2]), int(inf[3]))
+    return RunInfo(_L.STATUS_NAMES[int(inf[_L.RI_STATUS])], int(inf[_L.RI_STEPS]), int(inf[_L.RI_ROWS]),
+                   int(inf[_L.RI_OFF_TABLE]))
 
 
 @dataclass(frozen=True)
