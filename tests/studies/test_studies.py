@@ -145,14 +145,15 @@ def test_parallel_workers_and_a_copied_csv(all_run, tmp_path):
 def test_rows_computed_by_other_code_are_not_reused(all_run, tmp_path, monkeypatch):
     """A model change moves results without changing any config value: a CSV row (or storage
     trial) whose model_hash is not this code's is recomputed, not reused."""
-    import crash_env.studies as studies
+    from crash_env.studies import rows as studies_rows
 
     out, _ = all_run
     new = tmp_path / "other-code"
     new.mkdir()
     (new / "anticlimber.csv").write_bytes((out / "anticlimber.csv").read_bytes())
-    assert {r["model_hash"] for r in read_csv(new / "anticlimber.csv")} == {studies.model_fingerprint()}
-    monkeypatch.setattr(studies, "model_fingerprint", lambda: "0123456789ab")  # as if the code had changed
+    assert {r["model_hash"] for r in read_csv(new / "anticlimber.csv")} == {studies_rows.model_fingerprint()}
+    # as if the code had changed (the rows module keys the CSV rows and the storage's record)
+    monkeypatch.setattr(studies_rows, "model_fingerprint", lambda: "0123456789ab")
     s = run_study("anticlimber", REDUCED, out=new, progress=False, plots=False,
                   storage=f"journal:{(out / 'studies.journal').as_posix()}")  # nor from the old storage
     assert s["anticlimber"]["computed"] == 10 and s["anticlimber"]["reused"] == 0
