@@ -159,6 +159,66 @@ def test_rows_computed_by_other_code_are_not_reused(all_run, tmp_path, monkeypat
     assert s["anticlimber"]["computed"] == 10 and s["anticlimber"]["reused"] == 0
 
 
+def _reduced_record(tmp_path, name="height", modes=("instability",)):
+    """The cases of a reduced study and its record in a fresh journal storage, as run_study opens it."""
+    import optuna
+
+    from crash_env.config import resolve_config
+    from crash_env.storage import open_storage
+    from crash_env.studies import config_hash, study_key
+
+    base = resolve_config(REDUCED)
+    cases = study_cases(name, base, list(modes))
+    url = f"journal:{(tmp_path / 'studies.journal').as_posix()}"
+    study = optuna.create_study(study_name=study_key(name, config_hash(base), cases), storage=open_storage(url),
+                                direction="minimize", load_if_exists=True)
+    return cases, study
+
+
+def test_a_killed_workers_case_is_queued_again_once_stale(tmp_path):
+    """A case left RUNNING (its worker killed) is not rerun while it may still be running, and is
+    queued again by the first run that finds it RUNNING for longer than stale_after."""
+    from optuna.trial import TrialState
+
+    cases, study = _reduced_record(tmp_path)
+    study.enqueue_trial({"case": cases[0].key}, user_attrs={"case": cases[0].key})
+    killed = study.ask()  # a worker took the first case and was killed: its trial stays RUNNING
+    s = run_study("height", REDUCED, out=tmp_path, modes=["instability"], plots=False, progress=False)
+    assert s["height"]["computed"] == len(cases) - 1 and s["height"]["missing"] == [cases[0].key]
+    s = run_study("height", REDUCED, out=tmp_path, modes=["instability"], plots=False, progress=False,
+                  stale_after=0.0)
+    assert s["height"]["computed"] == 1 and s["height"]["missing"] == []
+    assert study.get_trials(deepcopy=False)[killed.number].state == TrialState.FAIL
+    assert [r["case"] for r in read_csv(tmp_path / "height.csv")] == [c.key for c in cases]
+
+
+def test_a_case_failed_as_stale_while_it_runs_is_dropped_and_run_again(tmp_path, monkeypatch):
+    """Another run declares the case of a live worker stale: the storage refuses that worker's
+    result, the worker pulls the next case, and the next run computes the case again."""
+    from optuna.trial import TrialState
+
+    from crash_env import simulation
+
+    cases, study = _reduced_record(tmp_path)
+    simulate, calls = simulation.simulate, []
+
+    def simulate_while_declared_stale(cfg):
+        result = simulate(cfg)
+        if not calls:  # the first case: failed by another run's stale sweep before its worker ends it
+            (running,) = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+            study.tell(running.number, state=TrialState.FAIL)
+        calls.append(cfg)
+        return result
+
+    monkeypatch.setattr(simulation, "simulate", simulate_while_declared_stale)
+    s = run_study("height", REDUCED, out=tmp_path, modes=["instability"], plots=False, progress=False)
+    assert len(calls) == len(cases)  # the worker went on after the refused case
+    assert s["height"]["computed"] == len(cases) - 1 and s["height"]["missing"] == [cases[0].key]
+    s = run_study("height", REDUCED, out=tmp_path, modes=["instability"], plots=False, progress=False)
+    assert s["height"]["computed"] == 1 and s["height"]["missing"] == [] and len(calls) == len(cases) + 1
+    assert [r["case"] for r in read_csv(tmp_path / "height.csv")] == [c.key for c in cases]
+
+
 # ---- the committed report ------------------------------------------------------------------------
 def test_committed_validation_md_is_what_the_command_regenerates():
     committed = (ROOT / "docs" / "VALIDATION.md").read_text(encoding="utf-8")

@@ -12,9 +12,12 @@ a done case with its status and no TCSS); cases already in ``<out>/<study>.csv``
 config hash and model fingerprint count as done too, so neither a rerun nor a copy of the CSV
 recomputes anything. RDB storages get a heartbeat: a killed worker's case is queued again; on any
 storage a case still RUNNING after ``stale_after`` (15 min) when a run starts is queued again.
-Two workers that pick the same case (SQLite under concurrent writers) cost time, not
-correctness: the first result is kept. The CSV (one row per case and mode, in case order) and the
-figure are written atomically from the storage at the end. Optuna storages:
+Two workers that run the same case (SQLite under concurrent writers, or two runs that enqueue
+it at once) cost time, not correctness: the first result is kept; a worker whose trial was ended
+elsewhere (by the other worker, or failed as stale while it still ran) has its result refused by
+the storage and pulls the next case. The CSV (one row per case and mode, in case order) and the
+figure are written atomically from the storage at the end. The queue goes through Optuna's public
+API (``enqueue_trial``, ``optimize``, ``tell``, ``get_trials``). Optuna storages:
 :mod:`crash_env.storage`.
 """
 
@@ -41,10 +44,15 @@ def _case_param(trial) -> str | None:
 
 def _worker(storage_url: str, study_name: str, base_raw: dict, cases: list[Case], cfg_hash: str,
             threads: int | None, progress: bool) -> int:
-    """Pull waiting cases from the study until none is left; return how many were simulated."""
+    """Pull waiting cases from the study until none is left; return how many were simulated.
+
+    The cases run through ``study.optimize``: on an RDB storage it beats the heartbeat of the
+    running trial and fails the stale trials of killed workers before each trial (the storage's
+    retry callback queues their cases again), which an ask-and-tell loop would not do."""
     if threads is not None:
         os.environ["NUMBA_NUM_THREADS"] = str(threads)  # before numba is imported (spawned process)
     import optuna
+    from optuna.exceptions import UpdateFinishedTrialError
     from optuna.trial import TrialState
 
     from ..config import load_config
@@ -56,9 +64,11 @@ def _worker(storage_url: str, study_name: str, base_raw: dict, cases: list[Case]
     study = optuna.load_study(study_name=study_name, storage=open_storage(storage_url))
     keys = [c.key for c in cases]
     done = 0
+    running: list[int] = []  # the number of the trial this worker runs, until its end is stored
 
     def objective(trial):
         nonlocal done
+        running[:] = [trial.number]
         key = _case_param(trial)
         if key is None:  # the queue emptied between the check and the ask (another worker)
             raise optuna.TrialPruned("no waiting case")
@@ -80,27 +90,37 @@ def _worker(storage_url: str, study_name: str, base_raw: dict, cases: list[Case]
             print(f"  {key}: {result.status} {t} ({result.wall_time:.1f} s)", file=sys.stderr, flush=True)
         return float(result.tcss) if result.tcss is not None else FAILURE_TCSS
 
-    def stop_when_empty(study_, trial_):
+    def after_trial(study_, trial_):  # called once the trial's end is stored
+        running.clear()
         if not study_.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
             study_.stop()
 
     while study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
         try:
-            study.optimize(objective, callbacks=[stop_when_empty], gc_after_trial=False, catch=(Exception,))
-        except ValueError as exc:
-            # "Cannot tell a COMPLETE/FAIL trial": another worker popped the same trial (SQLite
-            # under concurrent writers), or the trial was declared stale; its row is kept by
-            # whoever finished it, so pull the next case.
-            if "Cannot tell" not in str(exc):
+            study.optimize(objective, callbacks=[after_trial], gc_after_trial=False, catch=(Exception,))
+        except (ValueError, UpdateFinishedTrialError):
+            # the storage refused to end the trial: it was ended elsewhere while this worker ran
+            # it (by a worker that took the same trial, SQLite under concurrent writers; failed
+            # as stale by another run or by the heartbeat, which queue the case again); pull the
+            # next case
+            if not (running and _finished(study, running[0])):
                 raise
+            running.clear()
     return done
 
 
+def _finished(study, number: int) -> bool:
+    """Whether the storage holds trial ``number`` of ``study`` as finished."""
+    trial = next((t for t in study.get_trials(deepcopy=False) if t.number == number), None)
+    return trial is not None and trial.state.is_finished()
+
+
 def _fail_stale(study, trials, stale_after: float) -> None:
-    """Mark cases RUNNING for longer than ``stale_after`` seconds as failed (a killed worker's;
+    """Fail the cases RUNNING for longer than ``stale_after`` seconds (a killed worker's;
     storages without heartbeat keep them RUNNING), so that they are queued again."""
     from datetime import datetime, timezone
 
+    from optuna.exceptions import UpdateFinishedTrialError
     from optuna.trial import TrialState
 
     now = datetime.now(tz=timezone.utc)
@@ -109,8 +129,10 @@ def _fail_stale(study, trials, stale_after: float) -> None:
             continue
         start = t.datetime_start if t.datetime_start.tzinfo else t.datetime_start.astimezone(timezone.utc)
         if (now - start).total_seconds() > stale_after:
-            study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
-
+            try:  # told by its number, as its worker would have; left alone if it ended meanwhile
+                study.tell(t.number, state=TrialState.FAIL, skip_if_finished=True)
+            except UpdateFinishedTrialError:  # ended between the check and the write
+                pass
 
 
 def run_study(name: str, config="paper", *, out: str | os.PathLike = "runs/studies", workers: int = 1,
