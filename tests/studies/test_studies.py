@@ -83,6 +83,25 @@ def test_bad_input_exits_2_before_anything_runs(tmp_path, capsys):
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").glob("*.csv"))
 
 
+def test_tcss_terms_are_the_weighted_indices_summed_over_the_vehicles():
+    """Each TCSS term of a row is Eq. 24's weight x index summed over the vehicles, to the bit;
+    the three and 10 make the TCSS."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from crash_env.metrics import VSS_WEIGHTS, train_collision_state_score, vehicle_safety_score
+    from crash_env.studies.rows import _tcss_term
+
+    rng = np.random.default_rng(7)
+    for n in (1, 2, 6):
+        vehicles = [SimpleNamespace(indices=tuple(float(x) for x in rng.normal(-0.5, 1.0, 3))) for _ in range(n)]
+        for j in range(3):
+            assert _tcss_term(vehicles, j) == sum(VSS_WEIGHTS[j] * v.indices[j] for v in vehicles)
+        tcss = train_collision_state_score([vehicle_safety_score(v.indices) for v in vehicles])
+        assert math.isclose(tcss, 10 + sum(_tcss_term(vehicles, j) for j in range(3)), rel_tol=1e-12)
+
+
 # ---- end to end on the reduced config ------------------------------------------------------------
 @pytest.fixture(scope="module")
 def all_run(tmp_path_factory):

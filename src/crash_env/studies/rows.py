@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 from ..files import atomic_write_bytes
-from ..metrics import VSS_WEIGHTS, train_collision_state_score
+from ..metrics import train_collision_state_score, vehicle_safety_score
 from .cases import Case
 
 __all__ = ["TCSS_TERMS", "CSV_COLUMNS", "case_row", "write_csv", "read_csv", "config_hash", "FINGERPRINTED",
@@ -55,6 +55,13 @@ def _f(x) -> float | None:
     return x if math.isfinite(x) else None
 
 
+def _tcss_term(vehicles, j: int) -> float:
+    """Term ``j`` of the TCSS over ``vehicles`` (Eq. 24-25, :data:`TCSS_TERMS`): the sum of their
+    VSS with index ``j`` alone (the VSS is linear in the indices; the other two are set to 0)."""
+    return sum(vehicle_safety_score(tuple(x if i == j else 0.0 for i, x in enumerate(v.indices)))
+               for v in vehicles)
+
+
 def case_row(case: Case, result, config_name: str, config_hash: str, *,
              overload_force: float | None = None) -> dict:
     """The CSV row of a case from its :class:`~crash_env.simulation.SimResult` (``overload_force``:
@@ -73,7 +80,7 @@ def case_row(case: Case, result, config_name: str, config_hash: str, *,
         row["tcss_both"] = _f(train_collision_state_score([v.vss for v in result.vehicles]))
         row["tcss_moving"] = _f(train_collision_state_score([v.vss for v in result.vehicles if v.side == "moving"]))
         for j, (k, _) in enumerate(TCSS_TERMS):
-            row[k] = _f(sum(VSS_WEIGHTS[j] * v.indices[j] for v in summed))
+            row[k] = _f(_tcss_term(summed, j))
     row["sum_wheel_lift_m"] = _f(sum(v.indicators.wheel_lift for v in summed))
     row["sum_crush_m"] = _f(sum(v.indicators.car_end_crush for v in summed))
     row["sum_acceleration_m_s2"] = _f(sum(v.indicators.acceleration for v in summed))
