@@ -144,8 +144,6 @@ SENSITIVITY: tuple[tuple[str, str, float, float, str], ...] = (
      "printed 5.7e6 N/m (Table A3); air springs usually ~2e5 N/m"),
 )
 
-SHEAR_KEY = "devices.intermediate_coupler.overload"
-
 #: Diagnostic cases (not ranked): what the wheel lift comes from.
 SENSITIVITY_DIAGNOSTICS: tuple[tuple[str, dict, str], ...] = (
     ("all stop clearances 1 m (stops out of play)",
@@ -156,14 +154,14 @@ SENSITIVITY_DIAGNOSTICS: tuple[tuple[str, dict, str], ...] = (
      "diagnostic: only the carbody-bogie vertical stops out of play"),
     # the sheared intermediate couplers lift the lead car's rear wheels (docs/VALIDATION.md 4.2):
     # through which element, and how far the assumed lifting-stop clearances decide it
-    ("shear mode", {SHEAR_KEY: "shear"}, "diagnostic: the paper design with sheared intermediate couplers"),
-    ("shear, secondary lifting stop 80 mm", {SHEAR_KEY: "shear", "devices.stops.secondary_vertical_extension_clearance": 0.08},
+    ("shear mode", {_MODE_KEY: "shear"}, "diagnostic: the paper design with sheared intermediate couplers"),
+    ("shear, secondary lifting stop 80 mm", {_MODE_KEY: "shear", "devices.stops.secondary_vertical_extension_clearance": 0.08},
      "diagnostic: the carbody must rise further over its bogie before it lifts it"),
-    ("shear, secondary lifting stop 120 mm", {SHEAR_KEY: "shear", "devices.stops.secondary_vertical_extension_clearance": 0.12},
+    ("shear, secondary lifting stop 120 mm", {_MODE_KEY: "shear", "devices.stops.secondary_vertical_extension_clearance": 0.12},
      "diagnostic: as above"),
-    ("shear, primary lifting stop 50 mm", {SHEAR_KEY: "shear", "devices.stops.primary_vertical_extension_clearance": 0.05},
+    ("shear, primary lifting stop 50 mm", {_MODE_KEY: "shear", "devices.stops.primary_vertical_extension_clearance": 0.05},
      "diagnostic: the frame must rise further over its wheelset before it lifts it"),
-    ("shear, both lifting stops 1 m", {SHEAR_KEY: "shear", "devices.stops.secondary_vertical_extension_clearance": 1.0,
+    ("shear, both lifting stops 1 m", {_MODE_KEY: "shear", "devices.stops.secondary_vertical_extension_clearance": 1.0,
                                        "devices.stops.primary_vertical_extension_clearance": 1.0},
      "diagnostic: nothing pulls the bogies up; the carbody rises off its slack air springs"),
 )
