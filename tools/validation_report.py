@@ -22,9 +22,11 @@ Inputs, all in ``--results`` (default ``<out>/validation``):
 The report is a pure function of those files (no clock, no paths, no simulation), so a test can
 regenerate it and compare with the committed one. Every comparison with the paper is computed
 from the CSVs: numbers side by side, the trend the paper states, the trend ours shows, and the
-indicator that moves. The explanations of the differences are written here once and quote the
-CSV numbers they rest on; where the data would contradict a sentence the sentence is not
-printed (see ``_explain``).
+indicator that moves. Every sentence, heading and row format is in
+``tools/templates/validation.md.tmpl`` (``TEMPLATE_PATH``); the functions here compute the values
+that fill it and choose the blocks: the explanations of the differences quote the CSV numbers they
+rest on, and where the data would contradict a sentence the sentence is not printed (see
+``_explain``).
 """
 
 from __future__ import annotations
@@ -332,7 +334,7 @@ def _mover(rows) -> tuple[str, float]:
 
 
 def _verdict(ok: bool | None) -> str:
-    return "n/a" if ok is None else ("**agrees**" if ok else "**disagrees**")
+    return _t("verdict.none" if ok is None else "verdict.agrees" if ok else "verdict.disagrees")
 
 
 # ---- rendering -----------------------------------------------------------------------------------
@@ -366,71 +368,68 @@ def _base_row(data) -> dict | None:
 
 
 def _summary(data, checks) -> list[str]:
-    out = ["## 1. Summary", ""]
+    out = [_t("summary.head"), ""]
     rows = [r for n in PAPER_STUDIES for r in (data.get(n) or [])]
     cfgs = sorted({(r["config"], r["config_hash"]) for r in rows})
     if cfgs:
-        out.append("Study runs: " + ", ".join(f"config `{c}` (hash `{h}`)" for c, h in cfgs)
-                   + f", {len(rows)} cases, {len(_ok(rows))} with a TCSS.")
+        out.append(_t("summary.runs", configs=", ".join(_t("summary.config", config=c, hash=h) for c, h in cfgs),
+                      cases=len(rows), scored=len(_ok(rows))))
     b = _base_row(data)
     if b is not None:
-        out.append(f"- The paper design (Table 2 values, Table 4 scheme 4, intermediate couplers unstable) scores "
-                   f"**TCSS {_fmt(b['tcss'])}** here (both trainsets summed; the moving trainset alone: "
-                   f"{_fmt(b.get('tcss_moving'))}) against the paper's **12.15** (terms: wheel lift "
-                   f"{_fmt(b['tcss_wheel_lift'])}, crush {_fmt(b['tcss_crush'])}, acceleration "
-                   f"{_fmt(b['tcss_acceleration'])}, offset 10). Absolute values do not match; section 4 gives the reason.")
+        out.append(_t("summary.paper_design", tcss=_fmt(b["tcss"]), tcss_moving=_fmt(b.get("tcss_moving")),
+                      wheel_lift=_fmt(b["tcss_wheel_lift"]), crush=_fmt(b["tcss_crush"]),
+                      acceleration=_fmt(b["tcss_acceleration"])))
     verdicts = _trend_verdicts(data)
     if verdicts:
-        n_ok = sum(1 for v in verdicts if v[2] is True)
-        n_bad = sum(1 for v in verdicts if v[2] is False)
-        out.append(f"- The paper's stated trends: {n_ok} reproduced, {n_bad} not (table in section 3).")
+        out.append(_t("summary.trends", agree=sum(1 for v in verdicts if v[2] is True),
+                      disagree=sum(1 for v in verdicts if v[2] is False)))
     if checks is not None:
         c = checks["counts"]
-        out.append(f"- Test suite: {c.get('passed', 0)} passed, {c.get('failed', 0)} failed, "
-                   f"{c.get('skipped', 0)} skipped (section 2 lists the reference checks).")
+        out.append(_t("summary.tests", passed=c.get("passed", 0), failed=c.get("failed", 0),
+                      skipped=c.get("skipped", 0)))
     s = data.get("sensitivity")
     if s:
         ranked = sensitivity_ranking(s)
         if ranked:
-            top = ranked[:3]
-            out.append("- Open parameters that move TCSS most (section 5): "
-                       + "; ".join(f"{e['name']} ({_fmt(e['max_abs'])})" for e in top) + ".")
+            out.append(_t("summary.sensitivity", top="; ".join(
+                _t("summary.parameter", name=e["name"], effect=_fmt(e["max_abs"])) for e in ranked[:3])))
     out.append("")
     return out
 
 
 def _checks_section(checks) -> list[str]:
-    out = ["## 2. Subsystem reference checks", ""]
+    out = [_t("checks.head"), ""]
     if checks is None:
-        return out + ["`checks.json` not found: run `crash-env validate --out docs --checks`.", ""]
+        return out + [_t("checks.missing"), ""]
     env = checks.get("environment", {})
-    out.append("Each row is a test of the suite (`tests/`); the result is from `checks.json` "
-               f"(Python {env.get('python', '?')}, NumPy {env.get('numpy', '?')}, Numba {env.get('numba', '?')}). "
-               "Kinds: *analytic* (closed-form solution), *conservation*, *convergence*, *published value* "
-               "(with its source), *independent computation* (SciPy, Shapely, brute force), *symmetry*.")
+    out.append(_t("checks.intro", python=env.get("python", "?"), numpy=env.get("numpy", "?"),
+                  numba=env.get("numba", "?")))
     out.append("")
     tests = checks["tests"]
     for subsystem, items in REFERENCE_CHECKS:
-        out += [f"### {subsystem}", "", "| check | kind | reference | result |", "|---|---|---|---|"]
+        out.append(_t("checks.table", subsystem=subsystem))
         for prefix, what, kind, source in items:
             hits = [v["outcome"] for k, v in tests.items() if k == prefix or k.startswith(prefix + "[")]
             if not hits:
-                res = "not run"
+                res = _t("checks.not_run")
             else:
                 n_pass = hits.count("passed")
-                res = ("pass" if n_pass == len(hits) else "**FAIL**" if "failed" in hits else "skipped")
+                res = _t("checks.pass" if n_pass == len(hits) else "checks.fail" if "failed" in hits
+                         else "checks.skipped")
                 if len(hits) > 1:
-                    res += f" ({n_pass}/{len(hits)})"
-            out.append(f"| {what} (`{prefix.split('::')[-1]}`) | {kind} | {source} | {res} |")
+                    res += _t("checks.count", passed=n_pass, runs=len(hits))
+            out.append(_t("checks.row", what=what, test=prefix.split("::")[-1], kind=kind, source=source,
+                          result=res))
         out.append("")
     modules: dict[str, dict[str, int]] = {}
     for k, v in tests.items():
         m = k.split("::")[0]
         modules.setdefault(m, {}).setdefault(v["outcome"], 0)
         modules[m][v["outcome"]] += 1
-    out += ["Whole suite by module:", "", "| module | passed | failed | skipped |", "|---|---|---|---|"]
+    out.append(_t("checks.modules"))
     for m, c in sorted(modules.items()):
-        out.append(f"| `{m}` | {c.get('passed', 0)} | {c.get('failed', 0)} | {c.get('skipped', 0)} |")
+        out.append(_t("checks.module_row", module=m, passed=c.get("passed", 0), failed=c.get("failed", 0),
+                      skipped=c.get("skipped", 0)))
     out.append("")
     return out
 
@@ -482,19 +481,20 @@ def compute_conicity(config_path: str | Path | None = None) -> dict:
 
 
 def _conicity_section(results: Path) -> list[str]:
-    out = ["## 2a. Equivalent conicity of the wheel-rail pairs (EN 15302)", ""]
+    out = [_t("conicity.head"), ""]
     path = Path(results) / "conicity.json"
     if not path.is_file():
-        return out + ["`conicity.json` not found: run `crash-env validate --out docs`.", ""]
+        return out + [_t("conicity.missing"), ""]
     d = json.loads(path.read_text(encoding="utf-8"))
     amps = d["amplitudes_mm"]
     out += [_t("conicity.intro", gauge=f"{d['gauge_m'] * 1e3:.0f}", cant=f"{d['rail_cant_rad']:g}",
                   radius=f"{d['wheel_radius_m'] * 1e3:.0f}"), "",
-            "| pair | " + " | ".join(f"{a} mm" for a in amps) + " | 3 mm, roll solved | S (centred) |",
+            _t("conicity.table", amplitudes=" | ".join(_t("conicity.amplitude", amplitude=a) for a in amps)),
             "|---|" + "---|" * (len(amps) + 2)]
     for r in d["pairs"]:
-        vals = " | ".join("-" if v is None else f"{v:.3f}" for v in r["conicity"])
-        out.append(f"| {r['pair']} | {vals} | {r['conicity_3mm_solved_roll']:.3f} | {r['centred_contact_s_mm']:+.1f} mm |")
+        out.append(_t("conicity.row", pair=r["pair"],
+                      conicity=" | ".join("-" if v is None else f"{v:.3f}" for v in r["conicity"]),
+                      solved=f"{r['conicity_3mm_solved_roll']:.3f}", centred=f"{r['centred_contact_s_mm']:+.1f}"))
     out += [_t("conicity.why"), ""]
     return out
 
@@ -507,44 +507,46 @@ def _trend_verdicts(data) -> list[tuple[str, str, bool | None, str]]:
     def seq(rr):
         return ", ".join(_show(r) for r in rr)
 
+    def shape(rr):
+        ours = trend([_score(r) for r in rr])
+        return ours, _t("trend.shape", trend=ours, sequence=seq(rr))
+
     for name in ("table4", "anticlimber"):
         rows = data.get(name)
         if not rows:
             continue
         expect = {"instability": "rises then falls", "shear": "falls then rises"}
-        what = "tube" if name == "table4" else "anti-climber"
         for m in MODES:
             rr = _by_mode(rows, m)
             if rr:
-                ours = trend([_score(r) for r in rr])
-                v.append((name, f"{m}: TCSS {expect[m]} with rising {what} force", ours == expect[m],
-                          f"{ours} ({seq(rr)})"))
+                ours, said = shape(rr)
+                v.append((name, _t("trend.force", mode=m, expected=expect[m], device=_t(f"trend.{name}.device")),
+                          ours == expect[m], said))
         pairs = _pairs(rows)
         if pairs:
             lower = sum(1 for a, b in pairs if b < a)
             same = sum(1 for a, b in pairs if b == a)
-            v.append((name, "shearing gives lower TCSS than instability", lower == len(pairs),
-                      f"lower in {lower} of {len(pairs)} cases, identical in {same}"))
+            v.append((name, _t("trend.shear_lower"), lower == len(pairs),
+                      _t("trend.shear_lower.ours", lower=lower, pairs=len(pairs), same=same)))
     rows = data.get("height")
     if rows:
         for m in MODES:
             rr = _by_mode(rows, m)
             if rr:
-                ours = trend([_score(r) for r in rr])
-                v.append(("height", f"{m}: a larger height difference raises TCSS", ours == "rises",
-                          f"{ours} ({seq(rr)})"))
+                ours, said = shape(rr)
+                v.append(("height", _t("trend.height", mode=m), ours == "rises", said))
     rows = data.get("pitch")
     if rows:
         for m in MODES:
             rr, nonzero, up = _above_level(rows, m)
             if not rr:
                 continue
-            v.append(("pitch", f"{m}: nonzero pitch raises TCSS", up == len(nonzero),
-                      f"higher than level in {up} of {len(nonzero)} cases ({seq([rr[k] for k in sorted(rr)])} "
-                      "at -3 ... +3 mrad)"))
-            v.append(("pitch", f"{m}: positive pitch raises it more than negative (sign convention not stated)",
+            v.append(("pitch", _t("trend.pitch", mode=m), up == len(nonzero),
+                      _t("trend.pitch.ours", up=up, nonzero=len(nonzero), sequence=seq([rr[k] for k in sorted(rr)]))))
+            v.append(("pitch", _t("trend.pitch_sign", mode=m),
                       all(_score(rr[k]) > _score(rr[-k]) for k in nonzero if k > 0 and -k in rr),
-                      "; ".join(f"+{k * 1e3:g}: {_show(rr[k])} vs -{k * 1e3:g}: {_show(rr[-k])}"
+                      "; ".join(_t("trend.pitch_sign.pair", value=f"{k * 1e3:g}", positive=_show(rr[k]),
+                                   negative=_show(rr[-k]))
                                 for k in sorted(nonzero) if k > 0 and -k in rr)))
     rows = data.get("yaw")
     if rows:
@@ -557,15 +559,17 @@ def _trend_verdicts(data) -> list[tuple[str, str, bool | None, str]]:
                              max(fin) - min(fin) if fin else 0.0, len(rr))
         if len(sev) == 3:
             least = min(sev, key=lambda k: sev[k][:2])
-            v.append(("yaw", "yaw changes TCSS least of height, pitch, yaw", least == "yaw",
-                      "runs without TCSS: " + ", ".join(f"{k} {round(f * n)}/{n}" for k, (f, _, n) in sev.items())
-                      + "; spans of the scored runs: " + ", ".join(f"{k} {_fmt(sp, 3)}" for k, (_, sp, _) in sev.items())))
+            v.append(("yaw", _t("trend.yaw_least"), least == "yaw", _t(
+                "trend.yaw_least.ours",
+                failed=", ".join(_t("trend.yaw_least.failed", study=k, failed=round(f * n), runs=n)
+                                 for k, (f, _, n) in sev.items()),
+                spans=", ".join(_t("trend.yaw_least.span", study=k, span=_fmt(sp, 3)) for k, (_, sp, _) in sev.items()))))
         for m in MODES:
             rr, nonzero, up = _above_level(rows, m)
             if not rr:
                 continue
-            v.append(("yaw", f"{m}: nonzero yaw raises TCSS (conclusions)", up == len(nonzero),
-                      f"higher than level in {up} of {len(nonzero)} cases ({seq([rr[k] for k in sorted(rr)])})"))
+            v.append(("yaw", _t("trend.yaw", mode=m), up == len(nonzero),
+                      _t("trend.yaw.ours", up=up, nonzero=len(nonzero), sequence=seq([rr[k] for k in sorted(rr)]))))
     return v
 
 
@@ -597,65 +601,63 @@ def _studies_section(data) -> list[str]:
     if verdicts:
         out.append(_t("studies.trends"))
         for study, stmt, ok, ours in verdicts:
-            out.append(f"| {study} | {stmt} | {ours} | {_verdict(ok)} |")
+            out.append(_t("studies.trend_row", study=study, statement=stmt, ours=ours, verdict=_verdict(ok)))
         out.append("")
     for name in PAPER_STUDIES:
         st = STUDIES[name]
         rows = data.get(name)
-        out += [f"### {name}: {st.title}", ""]
+        out += [_t("studies.study", name=name, title=st.title), ""]
         if not rows:
-            out += [f"Not run (`crash-env study {name} --out docs/validation`).", ""]
+            out += [_t("not_run", study=name), ""]
             continue
-        out.append(f"Paper: {st.paper_trend}")
+        out.append(_t("studies.paper", trend=st.paper_trend))
         out.append("")
         if name == "table4":
-            out += ["| scheme | tube | ours, instability: both / moving | paper | ours, shear: both / moving | paper |",
-                    "|---|---|---|---|---|---|"]
+            out.append(_t("studies.table4"))
             for s in range(1, 7):
                 ri = [r for r in rows if r.get("scheme") == s and r["mode"] == "instability"]
                 rs = [r for r in rows if r.get("scheme") == s and r["mode"] == "shear"]
-                lab = (ri or rs)[0]["label"] if (ri or rs) else "-"
-                out.append(f"| {s} | {lab} | {_both(ri[0]) if ri else '-'} | {PAPER_TABLE4['instability'][s - 1]:.2f} "
-                           f"| {_both(rs[0]) if rs else '-'} | {PAPER_TABLE4['shear'][s - 1]:.2f} |")
+                out.append(_t("studies.table4_row", scheme=s, tube=(ri or rs)[0]["label"] if (ri or rs) else "-",
+                              instability=_both(ri[0]) if ri else "-", paper_instability=f"{PAPER_TABLE4['instability'][s - 1]:.2f}",
+                              shear=_both(rs[0]) if rs else "-", paper_shear=f"{PAPER_TABLE4['shear'][s - 1]:.2f}"))
             for m in MODES:
                 ys = [r["tcss"] for r in _by_mode(rows, m) if r["tcss"] is not None]
                 if ys:
                     p = PAPER_TABLE4[m]
                     out.append("")
-                    out.append(f"{m}: ours span {_fmt(max(ys) - min(ys))} (mean {_fmt(sum(ys) / len(ys))}), paper span "
-                               f"{_fmt(max(p) - min(p))} (mean {_fmt(sum(p) / len(p))}).")
+                    out.append(_t("studies.table4_span", mode=m, span=_fmt(max(ys) - min(ys)), mean=_fmt(sum(ys) / len(ys)),
+                                  paper_span=_fmt(max(p) - min(p)), paper_mean=_fmt(sum(p) / len(p))))
             out.append("")
-        out += ["| case | mode | status | TCSS | TCSS moving | wheel lift | crush | accel. | lead A1: lift mm | crush mm "
-                "| acc. g | pitch mrad | max lift mm (car) |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        out.append(_t("studies.table"))
         for r in rows:
-            lift = r.get("lead_moving_wheel_lift_m")
-            out.append(
-                f"| {r['label']} | {r['mode']} | {r['status']} | {_fmt(r['tcss'])} | {_fmt(r.get('tcss_moving'))} "
-                f"| {_fmt(r['tcss_wheel_lift'])} "
-                f"| {_fmt(r['tcss_crush'])} | {_fmt(r['tcss_acceleration'])} "
-                f"| {_fmt(None if lift is None else lift * 1e3, 0)} "
-                f"| {_fmt(None if r.get('lead_moving_crush_m') is None else r['lead_moving_crush_m'] * 1e3, 0)} "
-                f"| {_fmt(None if r.get('lead_moving_acceleration_m_s2') is None else r['lead_moving_acceleration_m_s2'] / _G)} "
-                f"| {_fmt(None if r.get('lead_moving_max_pitch_rad') is None else r['lead_moving_max_pitch_rad'] * 1e3, 1)} "
-                f"| {_fmt(None if r.get('max_wheel_lift_m') is None else r['max_wheel_lift_m'] * 1e3, 0)} "
-                f"({r.get('max_wheel_lift_car') or '-'}) |")
+            def mm(key, nd):
+                return _fmt(None if r.get(key) is None else r[key] * 1e3, nd)
+            out.append(_t(
+                "studies.row", label=r["label"], mode=r["mode"], status=r["status"], tcss=_fmt(r["tcss"]),
+                tcss_moving=_fmt(r.get("tcss_moving")), wheel_lift=_fmt(r["tcss_wheel_lift"]), crush=_fmt(r["tcss_crush"]),
+                acceleration=_fmt(r["tcss_acceleration"]), lead_lift=mm("lead_moving_wheel_lift_m", 0),
+                lead_crush=mm("lead_moving_crush_m", 0),
+                lead_acceleration=_fmt(None if r.get("lead_moving_acceleration_m_s2") is None
+                                       else r["lead_moving_acceleration_m_s2"] / _G),
+                lead_pitch=mm("lead_moving_max_pitch_rad", 1), max_lift=mm("max_wheel_lift_m", 0),
+                car=r.get("max_wheel_lift_car") or "-"))
         out.append("")
         for m in MODES:
             rr = _ok(_by_mode(rows, m))
             if len(rr) > 1:
                 lab, span = _mover(rr)
-                total = max(r["tcss"] for r in rr) - min(r["tcss"] for r in rr)
                 pit = [r["lead_moving_max_pitch_rad"] * 1e3 for r in rr if r.get("lead_moving_max_pitch_rad") is not None]
-                pit_s = f"; lead-car pitch {_fmt(min(pit), 1)} to {_fmt(max(pit), 1)} mrad" if pit else ""
                 nf = len(_by_mode(rows, m)) - len(rr)
-                fail_s = f" ({nf} runs without TCSS left out)" if nf else ""
-                out.append(f"- {m}, scored runs{fail_s}: TCSS {trend([r['tcss'] for r in rr])} (span {_fmt(total, 3)}); "
-                           f"the term that moves most is {lab} (span {_fmt(span, 3)}){pit_s}.")
+                out.append(_t(
+                    "studies.mover", mode=m, failed_note=_t("studies.mover.failed", failed=nf) if nf else "",
+                    trend=trend([r["tcss"] for r in rr]),
+                    span=_fmt(max(r["tcss"] for r in rr) - min(r["tcss"] for r in rr), 3), term=lab,
+                    term_span=_fmt(span, 3),
+                    pitch_note=_t("studies.mover.pitch", low=_fmt(min(pit), 1), high=_fmt(max(pit), 1)) if pit else ""))
         bal = [abs(r["energy_balance_error"]) for r in rows if r.get("energy_balance_error") is not None]
         if bal:
-            out.append(f"- Energy balance error, largest over the study's runs: {100 * max(bal):.2f} % of the initial "
-                       "kinetic energy.")
-        out += ["", f"![{name}](validation/{name}.png)", ""]
+            out.append(_t("studies.energy", error=f"{100 * max(bal):.2f}"))
+        out += ["", _t("figure", study=name), ""]
     return out
 
 
@@ -726,7 +728,7 @@ def _explain(data) -> list[str]:
                 _t("explain.failed_run", label=r["label"], status=r["status"], time=_fmt(r["end_time_s"]), lead=lead,
                    lift=_fmt(lift_ * 1e3, 0)))
         out.append(_t("explain.failed", failed=len(failed), runs=len(rows),
-                      groups="; ".join(f"{k}: {', '.join(v)}" for k, v in by.items())))
+                      groups="; ".join(_t("explain.failed_list", group=k, runs=", ".join(v)) for k, v in by.items())))
         out.append("")
         out.append(_t("explain.derailed"))
         out.append("")
@@ -740,96 +742,73 @@ def _explain(data) -> list[str]:
 
 
 def _sensitivity_section(rows) -> list[str]:
-    out = ["## 5. Sensitivity of TCSS to the open parameters", ""]
+    out = [_t("sensitivity.head"), ""]
     if not rows:
-        return out + ["Not run (`crash-env study sensitivity --out docs/validation`).", ""]
+        return out + [_t("not_run", study="sensitivity"), ""]
     base = [r for r in rows if r.get("side") == "base"]
     mode = base[0]["mode"] if base else ""
-    out.append(
-        "One parameter at a time, a low and a high value around the paper config (the config's own "
-        f"intermediate-coupler mode{', ' + mode if mode else ''}); ranked by the larger |dTCSS|. 'Moves' is "
-        "the TCSS term that changes most. Parameters: the open items of model.md and `[assumption]` values "
-        "of `configs/paper.yaml`. What to measure first is at the top.")
+    out.append(_t("sensitivity.intro", mode_note=_t("sensitivity.mode", mode=mode) if mode else ""))
     out.append("")
     if base:
-        out.append(f"Base: TCSS {_fmt(base[0]['tcss'])} (wheel lift {_fmt(base[0]['tcss_wheel_lift'])}, crush "
-                   f"{_fmt(base[0]['tcss_crush'])}, acceleration {_fmt(base[0]['tcss_acceleration'])}).")
+        out.append(_t("sensitivity.base", tcss=_fmt(base[0]["tcss"]), wheel_lift=_fmt(base[0]["tcss_wheel_lift"]),
+                      crush=_fmt(base[0]["tcss_crush"]), acceleration=_fmt(base[0]["tcss_acceleration"])))
         out.append("")
-    out += ["| rank | parameter | low | high | dTCSS low | dTCSS high | moves (change) | note |",
-            "|---|---|---|---|---|---|---|---|"]
+    out.append(_t("sensitivity.table"))
     for i, e in enumerate(sensitivity_ranking(rows), start=1):
         def d(side):
             v = e.get(f"d_{side}")
             return _fmt(v) if v is not None else e.get(f"status_{side}", "-")
-        moves = f"{e['indicator']} ({_fmt(e['indicator_change'])})" if e["max_abs"] >= 1e-6 else "none"
-        out.append(f"| {i} | {e['name']} | {_g(e.get('v_low'))} | {_g(e.get('v_high'))} | {d('low')} | {d('high')} "
-                   f"| {moves} | {e.get('note') or ''} |")
+        moves = (_t("sensitivity.moves", indicator=e["indicator"], change=_fmt(e["indicator_change"]))
+                 if e["max_abs"] >= 1e-6 else _t("sensitivity.no_move"))
+        out.append(_t("sensitivity.row", rank=i, name=e["name"], low=_g(e.get("v_low")), high=_g(e.get("v_high")),
+                      d_low=d("low"), d_high=d("high"), moves=moves, note=e.get("note") or ""))
     out.append("")
     zero = [e["name"] for e in sensitivity_ranking(rows) if e["max_abs"] < 1e-6]
     if zero:
-        out.append(f"No effect at all ({', '.join(zero)}): in this exactly symmetric scenario nothing moves "
-                   "laterally (`test_symmetric_case_has_no_lateral_motion`), so lateral parameters cannot act, and "
-                   "the others act only in states the paper scenario does not reach between their low and high "
-                   "values; they may matter for yawed or offset collisions, which this study does not cover.")
+        out.append(_t("sensitivity.no_effect", names=", ".join(zero)))
         out.append("")
     diag = [r for r in rows if r.get("side") == "diagnostic"]
     if diag:
-        out += ["Diagnostic cases (not ranked; the TCSS terms, then the largest wheel lift of any car):", "",
-                "| case | status | TCSS | wheel lift | crush | accel. | max lift mm (car) |",
-                "|---|---|---|---|---|---|---|"]
+        out.append(_t("sensitivity.diagnostics"))
         for r in diag:
             lift = r.get("max_wheel_lift_m")
-            where = f" ({r['max_wheel_lift_car']})" if r.get("max_wheel_lift_car") and lift else ""
-            out.append(f"| {r['label']} | {r['status']} | {_fmt(r['tcss'])} | {_fmt(r['tcss_wheel_lift'])} "
-                       f"| {_fmt(r['tcss_crush'])} | {_fmt(r['tcss_acceleration'])} "
-                       f"| {'-' if lift is None else _fmt(lift * 1e3, 1)}{where} |")
+            out.append(_t("sensitivity.diagnostic_row", label=r["label"], status=r["status"], tcss=_fmt(r["tcss"]),
+                          wheel_lift=_fmt(r["tcss_wheel_lift"]), crush=_fmt(r["tcss_crush"]),
+                          acceleration=_fmt(r["tcss_acceleration"]), max_lift="-" if lift is None else _fmt(lift * 1e3, 1),
+                          car=_t("sensitivity.lift_car", car=r["max_wheel_lift_car"])
+                          if r.get("max_wheel_lift_car") and lift else ""))
         out.append("")
         shear = {r["label"]: r.get("max_wheel_lift_m") for r in diag if r["label"].startswith("shear")}
         if shear.get("shear mode") is not None:
-            out.append(
-                "The shear rows take the paper design's sheared intermediate couplers (section 4.2) and move only "
-                "the lifting stops. The wheels are lifted through them: the carbody rises over its rear bogie by "
-                "the secondary stop's clearance before it pulls the frame up, and the frame over its wheelsets by "
-                "the primary stop's before it pulls them up; with both out of play the carbody rises off its "
-                "slack air springs and no wheel lifts. Whether the wheels pass the 28 mm flange is therefore set "
-                "by the two clearances, both [assumption] values for want of a vendor figure.")
+            out.append(_t("sensitivity.shear"))
             out.append("")
-    out += ["![sensitivity](validation/sensitivity.png)", ""]
+    out += [_t("figure", study="sensitivity"), ""]
     return out
 
 
 def _both(r) -> str:
     """TCSS of both trainsets / of the moving trainset (``-`` where the CSV predates the column)."""
-    return f"{_fmt(r.get('tcss'))} / {_fmt(r.get('tcss_moving'))}"
+    return _t("both", both=_fmt(r.get("tcss")), moving=_fmt(r.get("tcss_moving")))
 
 
 def _en15227_section(rows) -> list[str]:
-    out = ["## 6. EN 15227 scenario 1", ""]
+    out = [_t("en15227.head"), ""]
     if not rows:
-        return out + ["Not run (`crash-env study en15227 --out docs/validation`).", ""]
+        return out + [_t("not_run", study="en15227"), ""]
     r0 = rows[0]
-    out.append(
-        "Not a paper study: two identical trainsets of the paper config, one moving at 36 km/h against the other "
-        "at rest, with the moving trainset's carbodies raised 40 mm (the vertical offset of the overriding check) "
-        "and level. Limits per vehicle, as in Eq. 24: wheel lift at most "
-        f"{_fmt(r0['wheel_lift_limit_m'] * 1e3, 1)} mm (75 % of the flange height), car-end crush at most "
-        f"{_fmt(r0['crush_limit_m'] * 1e3, 0)} mm, 30 ms acceleration at most "
-        f"{_fmt(r0['acceleration_limit_m_s2'] / _G, 1)} g. EN 15227 itself bounds the survival space's length "
-        "reduction (50 mm over any 5 m) and the mean deceleration (5 g); the crush zone is meant to crush, so "
-        "the crush column is the TCSS reading of that limit, not the standard's. The verdicts are the result's "
-        "own (`SimResult.verdicts`, docs/model-notes.md \"Verdicts\"): derailment (a wheel above its flange), "
-        "override (two ends pressing on each other move vertically against each other by more than the 4 in of "
-        "49 CFR 238.707, or the anti-climber plates lose their overlap), survival space (an end crushed more "
-        "than 50 mm past its crush zone) and the mean deceleration over the pulse (5 g).")
+    out.append(_t("en15227.intro", lift_limit=_fmt(r0["wheel_lift_limit_m"] * 1e3, 1),
+                  crush_limit=_fmt(r0["crush_limit_m"] * 1e3, 0),
+                  acceleration_limit=_fmt(r0["acceleration_limit_m_s2"] / _G, 1)))
     out.append("")
-    out += ["| case | status | TCSS (both / moving) | ends' relative vertical motion mm | largest offset mm "
-            "| override | verdict |", "|---|---|---|---|---|---|---|"]
+    out.append(_t("en15227.table"))
     assessed = [(r, en15227_assessment(r)) for r in rows]
     for r, a in assessed:
         move, top = a["offset_change_m"], a["offset_max_m"]
-        out.append(f"| {r['label']} | {r['status']} | {_both(r)} | {_fmt(None if move is None else move * 1e3, 1)} "
-                   f"| {_fmt(None if top is None else top * 1e3, 1)} | {'yes' if a['override'] else 'no'} "
-                   f"| {'**pass**' if a['passed'] else '**fail**'} |")
+        out.append(_t("en15227.row", label=r["label"], status=r["status"], tcss=_both(r),
+                      offset_change=_fmt(None if move is None else move * 1e3, 1),
+                      offset_max=_fmt(None if top is None else top * 1e3, 1),
+                      override=_t("en15227.yes" if a["override"] else "en15227.no"),
+                      verdict=_t("en15227.pass" if a["passed"] else "en15227.fail")))
     out.append("")
     kinked = [(r, a) for r, a in assessed if r.get("side") != "diagnostic" and a["override"]]
     diag = [(r, a) for r, a in assessed if r.get("side") == "diagnostic"]
@@ -838,49 +817,32 @@ def _en15227_section(rows) -> list[str]:
     loose = [(r, a) for r, a in diag if r["case"].split("/")[2:3] == ["nocarrier"]]
     if held and loose and not kinked:
         (r, a), (rl, al) = held[0], loose[0]
-        out.append(
-            f"Mechanism ({r['label']}): while pressed together the heading couplers are one locked bar, pivot to "
-            "pivot; the initial offset kinks it, and under the collapse-tube force the kink grows (a compressed "
-            "bar's negative stiffness F / L against the two cars' pitch and heave restraint). The shank that "
-            "points down the kink sinks onto its carrier (push-only, 5 mm play; the other one lifts off its own), "
-            "which holds the bar's angle against that carbody; the cab ends then move "
-            f"{_fmt(a['offset_change_m'] * 1e3, 1)} mm vertically relative to each other, inside the 4 in of "
-            "49 CFR 238.707, and the anti-climbers engage with "
-            f"{_fmt((r.get('heading_anti_climber_overlap_m') or 0) * 1e3, 0)} mm of their 300 mm plates overlapping. "
-            f"Without the carriers (diagnostic row {rl['label']!r}) only pivot friction holds the kink (about "
-            f"2 mu r / L): the ends move {_fmt(al['offset_change_m'] * 1e3, 0)} mm, "
-            f"{_fmt((rl.get('heading_anti_climber_overlap_m') or 0) * 1e3, 0)} mm of plate overlap is left, and the "
-            f"run fails as `{rl['status']}`. The carrier's play, stiffness and strength are assumptions (its "
-            "strength is the 445 kN of 49 CFR 238.207), so this verdict rests on them.")
+        out.append(_t("en15227.held", label=r["label"], offset_change=_fmt(a["offset_change_m"] * 1e3, 1),
+                      overlap=_fmt((r.get("heading_anti_climber_overlap_m") or 0) * 1e3, 0),
+                      loose_label=repr(rl["label"]), loose_offset_change=_fmt(al["offset_change_m"] * 1e3, 0),
+                      loose_overlap=_fmt((rl.get("heading_anti_climber_overlap_m") or 0) * 1e3, 0),
+                      loose_status=rl["status"]))
         out.append("")
     if kinked:
         r, a = kinked[0]
-        out.append(
-            f"Mechanism of the override ({r['label']}): the heading couplers are one locked bar, pivot to pivot, while "
-            "pressed together; the initial offset kinks that bar, and under the collapse-tube force over the tube's "
-            "stroke the kink grows (a compressed bar's negative stiffness F / L against the two cars' pitch and "
-            "heave restraint) beyond what the pivots' friction holds (a kink of about 2 mu r / L). The cab ends "
-            f"then move {_fmt(a['offset_change_m'] * 1e3, 0)} mm vertically relative to each other before the "
-            "anti-climbers engage across the offset; no wheel lifts. The diagnostic rows (not part of the "
-            "verdict) hold the bar straight: "
-            + "; ".join(f"{d['label']}: {_fmt(da['offset_change_m'] * 1e3, 0)} mm" for d, da in diag)
-            + ". What holds a real heading coupler's vertical alignment during pushback (its guide, bearing and "
-            "support) is not in the paper and no vendor figure was found: this is an open point of the model.")
+        out.append(_t("en15227.kinked", label=r["label"], offset_change=_fmt(a["offset_change_m"] * 1e3, 0),
+                      diagnostics="; ".join(_t("en15227.diagnostic", label=d["label"],
+                                               offset_change=_fmt(da["offset_change_m"] * 1e3, 0)) for d, da in diag)))
         out.append("")
     for r, a in assessed:
         if r.get("side") == "diagnostic":
             continue
-        out += [f"{r['label']}:", "", "| vehicle | wheel lift mm | crush mm | acc. 30 ms g | verdict |",
-                "|---|---|---|---|---|"]
+        out.append(_t("en15227.vehicles", label=r["label"]))
         for v in a["vehicles"]:
             def cell(x, scale, ok, nd):
-                return f"{_fmt(None if x is None else x * scale, nd)}" + ("" if ok else " (over)")
-            out.append(f"| {v['name']} | {cell(v['wheel_lift_m'], 1e3, v['wheel_lift_ok'], 1)} "
-                       f"| {cell(v['crush_m'], 1e3, v['crush_ok'], 1)} "
-                       f"| {cell(v['acceleration_m_s2'], 1 / _G, v['acceleration_ok'], 2)} "
-                       f"| {'pass' if v['ok'] else 'fail'} |")
+                return _fmt(None if x is None else x * scale, nd) + ("" if ok else _t("en15227.over"))
+            out.append(_t("en15227.vehicle_row", name=v["name"],
+                          wheel_lift=cell(v["wheel_lift_m"], 1e3, v["wheel_lift_ok"], 1),
+                          crush=cell(v["crush_m"], 1e3, v["crush_ok"], 1),
+                          acceleration=cell(v["acceleration_m_s2"], 1 / _G, v["acceleration_ok"], 2),
+                          verdict=_t("en15227.vehicle_pass" if v["ok"] else "en15227.vehicle_fail")))
         out.append("")
-    out += ["![en15227](validation/en15227.png)", ""]
+    out += [_t("figure", study="en15227"), ""]
     return out
 
 
