@@ -688,6 +688,8 @@ def _explain(data) -> list[str]:
         max_lift=_fmt((b.get("max_wheel_lift_m") or 0.0) * 1e3, 1), lift_limit=_fmt(b["wheel_lift_limit_m"] * 1e3, 0),
         above=(", ".join(_t("explain.positive_vss", name=v["name"], vss=_fmt(v["vss"]), crush=_fmt(v["crush_m"] * 1e3, 0))
                          for v in above) if above else _t("explain.no_vehicle")),
+        lift_mechanism=(_t("explain.lift_mechanism", time=_fmt(bs["end_time_s"]))
+                        if bs and bs.get("status") == "derailed" and bs.get("end_time_s") else ""),
         lead_crush=_fmt(b["lead_moving_crush_m"] * 1e3, 0), crush_limit=_fmt(lim_c * 1e3, 0) if lim_c else "-",
         max_acceleration=_fmt(max((v["acceleration_m_s2"] for v in veh), default=0.0) / _G),
         acceleration_limit=_fmt(lim_a / _G if lim_a else None),
@@ -787,7 +789,7 @@ def _sensitivity_section(rows) -> list[str]:
 
 
 def _both(r) -> str:
-    """TCSS of both trainsets / of the moving trainset (``-`` where the CSV predates the column)."""
+    """TCSS of both trainsets / of the moving trainset (``-`` where the CSV has no such column)."""
     return _t("both", both=_fmt(r.get("tcss")), moving=_fmt(r.get("tcss_moving")))
 
 
