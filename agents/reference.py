@@ -48,6 +48,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from crash_env.files import template_blocks
+
 from .common import run_optuna, seed_stats, separation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -383,16 +385,8 @@ TEMPLATE_PATH = Path(__file__).resolve().parent / "templates" / "benchmark.md.tm
 
 @functools.cache
 def templates(path: Path = TEMPLATE_PATH) -> dict[str, string.Template]:
-    """The named blocks of a template file: a line ``@@ name`` opens the block ``name``, which runs
-    to the next such line, trailing blank lines left out; the lines before the first block are notes."""
-    blocks: dict[str, list[str]] = {}
-    lines = None
-    for line in Path(path).read_text(encoding="utf-8").splitlines():
-        if line.startswith("@@ "):
-            lines = blocks.setdefault(line[3:].strip(), [])
-        elif lines is not None:
-            lines.append(line)
-    return {name: string.Template("\n".join(lines).rstrip("\n")) for name, lines in blocks.items()}
+    """The named blocks of the template file (crash_env.files.template_blocks), read once."""
+    return template_blocks(path)
 
 
 def _t(block: str, /, **values) -> str:

@@ -40,7 +40,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from crash_env.files import atomic_write_bytes
+from crash_env.files import atomic_write_bytes, template_blocks
 from crash_env.plots import require_matplotlib
 from crash_env.core.constants import GRAVITY as _G
 from crash_env.studies import (FAILURE_TCSS, MODES, PAPER_STUDIES, PAPER_TABLE4, STUDIES, TCSS_TERMS,
@@ -56,16 +56,8 @@ TEMPLATE_PATH = Path(__file__).resolve().parent / "templates" / "validation.md.t
 
 @functools.cache
 def templates(path: Path = TEMPLATE_PATH) -> dict[str, string.Template]:
-    """The named blocks of a template file: a line ``@@ name`` opens the block ``name``, which runs
-    to the next such line, trailing blank lines left out; the lines before the first block are notes."""
-    blocks: dict[str, list[str]] = {}
-    lines = None
-    for line in Path(path).read_text(encoding="utf-8").splitlines():
-        if line.startswith("@@ "):
-            lines = blocks.setdefault(line[3:].strip(), [])
-        elif lines is not None:
-            lines.append(line)
-    return {name: string.Template("\n".join(lines).rstrip("\n")) for name, lines in blocks.items()}
+    """The named blocks of the template file (crash_env.files.template_blocks), read once."""
+    return template_blocks(path)
 
 
 def _t(block: str, /, **values) -> str:
