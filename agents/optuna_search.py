@@ -3,6 +3,7 @@
     python -m agents.optuna_search --sampler tpe --n-trials 200
     python -m agents.optuna_search --sampler nsga2 --n-trials 400 --study-name mo   # two objectives
     python -m agents.optuna_search --storage postgresql://user@host/db --n-workers 4   # many machines
+    python -m agents.optuna_search --fidelity fast --n-trials 60 --confirm-top 5   # search fast, confirm at paper
 
 Samplers (set explicitly, with their options, because Optuna 5 changed its defaults):
 ``tpe`` (multivariate TPE), ``gp`` (Gaussian process, ``deterministic_objective=True``: the
@@ -26,16 +27,37 @@ SQLite file ``<out>/study.db``. RDB storages get a heartbeat (``--heartbeat``, d
 a trial whose worker stopped beating for twice that is stale) and
 ``RetryHeartbeatStaleTrialCallback(max_retry=3)``: a trial of a killed worker is marked FAIL
 by the next worker that asks for a trial, and the same design is queued again (WAITING, then
-run by whichever worker asks next). Resume: rerun the same command; the study is loaded and
-``--n-trials`` is the total of COMPLETE trials the study should reach, exactly: a trial that
+run by whichever worker asks next). Resume: rerun the same command (a larger ``--n-trials`` to
+extend the study); the study is loaded and ``--n-trials`` is the total of COMPLETE trials the study should reach, exactly: a trial that
 starts when the COMPLETE trials plus the trials started before it (running or queued) already
 make ``--n-trials`` is not run but PRUNED (``user_attrs["skipped"]``), so workers never
 overshoot, and a killed trial's retry takes the slot it left. Each trial records
 ``user_attrs["worker"]`` (host:pid). ``--n-workers K`` starts K local processes on the same
 storage (spawned, each with cores / K Numba threads).
 
+A resume continues the sampler's sequence: trial ``n`` is drawn by a sampler seeded with
+``SeedSequence((--seed, n))`` (:func:`trial_seeded_sampler`; ``user_attrs["sampler_seed"]``),
+and every sampler offered keeps the rest of its state in the study, so with one worker a study
+interrupted and resumed to the same total has the trials of the uninterrupted one (with several
+workers, what each trial saw of the others depends on timing). A study never mixes settings:
+its config hash, fidelity, model fingerprint, package version, design space, failure TCSS and
+sampler settings (sampler, seed, startup trials, population) are stored in its user_attrs when
+it is created, and a run whose values differ is refused before anything simulates, with each
+field, its stored value and this run's.
+
+Fidelity: ``--fidelity fast|paper`` (``--set integration.fidelity=...``; both given must agree).
+``--confirm-top K``: after the search, the K best distinct designs (by TCSS) are simulated again
+at the search's fidelity and at ``--confirm-fidelity`` (default paper;
+``crash_env.benchmark.Problem.confirm``): ``confirmed.csv`` holds both scores and statuses per
+design, the summary the Spearman rank agreement of the two scores and the best design at the
+confirming fidelity.
+
 Output in ``--out`` (default ``runs/optuna/<study-name>``): ``trials.csv`` (one row per
-trial), ``best.json`` (best design, re-simulated, with its full result), ``history.png``
+trial, with its sampler seed, the command that ran it and the study's config hash, fidelity,
+model fingerprint, package version and seed), ``best.json`` (the printed summary: best design,
+re-simulated, the provenance (config hash, fidelity, model fingerprint, package version, seed,
+command), ``confirm``; plus the best design's full ``result``), ``confirmed.csv``
+(``--confirm-top``), ``history.png``
 (objective against trial, best so far), ``params.png`` (objective against each variable), and
 for two objectives ``pareto.png``; each written atomically (a temporary file in the same
 folder, then renamed), so an interrupted run leaves the previous file or none, never half a file.
@@ -56,6 +78,8 @@ from pathlib import Path
 from typing import Any
 
 from crash_env.benchmark import FAILURE_TCSS
+from crash_env.config import FIDELITIES, ConfigError
+from crash_env.provenance import IDENTITY_FIELDS, command_line, identity_mismatches, provenance
 from crash_env.storage import HEARTBEAT_S, open_storage  # the studies' storages: one opener
 
 SAMPLERS = ("tpe", "gp", "cmaes", "random", "nsga2")
@@ -77,6 +101,60 @@ def make_sampler(name: str, seed: int | None, *, n_startup: int = 10, population
     if name == "nsga2":
         return optuna.samplers.NSGAIISampler(seed=seed, population_size=population)
     raise ValueError(f"--sampler {name!r}: must be one of {list(SAMPLERS)}")
+
+
+def trial_seed(seed: int, number: int) -> int:
+    """The sampler seed of trial ``number`` of a study run with ``--seed seed``: a 32-bit word of
+    NumPy's ``SeedSequence((seed, number))`` (independent streams for distinct pairs)."""
+    import numpy as np
+
+    return int(np.random.SeedSequence([int(seed), int(number)]).generate_state(1)[0])
+
+
+def trial_seeded_sampler(name: str, seed: int | None, *, n_startup: int = 10, population: int = 20):
+    """The sampler ``make_sampler(name, ...)`` whose trial ``n`` is drawn by a fresh sampler seeded
+    with :func:`trial_seed` ``(seed, n)``, so what trial ``n`` suggests is a function of ``seed``,
+    ``n`` and the study's trials, never of how many trials this process ran before: a study
+    interrupted and resumed to the same total has the trials of the uninterrupted one, and a
+    resumed study continues the sequence instead of replaying it. Random search, TPE, CMA-ES
+    (its optimizer state lives in the trials' system attributes) and NSGA-II (its generations
+    likewise) keep every state in the storage; the GP sampler's warm start of its kernel fit
+    (an in-memory cache of the previous fit) starts cold at every trial. ``seed`` None: the
+    plain ``make_sampler(name, None)``."""
+    if seed is None:
+        return make_sampler(name, None, n_startup=n_startup, population=population)
+    from optuna.samplers import BaseSampler
+
+    def fresh(number: int):
+        return make_sampler(name, trial_seed(seed, number), n_startup=n_startup, population=population)
+
+    class TrialSeededSampler(BaseSampler):
+        def __init__(self):
+            self._inner = fresh(0)
+
+        def infer_relative_search_space(self, study, trial):
+            return self._inner.infer_relative_search_space(study, trial)
+
+        def sample_relative(self, study, trial, search_space):
+            return self._inner.sample_relative(study, trial, search_space)
+
+        def sample_independent(self, study, trial, param_name, param_distribution):
+            return self._inner.sample_independent(study, trial, param_name, param_distribution)
+
+        def before_trial(self, study, trial):
+            self._inner = fresh(trial.number)  # Optuna calls this before the trial samples anything
+            self._inner.before_trial(study, trial)
+
+        def after_trial(self, study, trial, state, values):
+            self._inner.after_trial(study, trial, state, values)
+
+        def reseed_rng(self):
+            self._inner.reseed_rng()
+
+        def __repr__(self):
+            return f"TrialSeededSampler({name!r}, seed={seed})"
+
+    return TrialSeededSampler()
 
 
 def leading_car_acceleration(result) -> float:
@@ -108,9 +186,12 @@ def _within_budget(trial, n_trials: int) -> bool:
     return taken < n_trials
 
 
-def make_objective(space, base, *, failure_tcss: float, two_objective: bool, n_trials: int | None = None):
+def make_objective(space, base, *, failure_tcss: float, two_objective: bool, n_trials: int | None = None,
+                   seed: int | None = None, trial_attrs: dict[str, Any] | None = None):
     """The Optuna objective: one design, one simulation. ``n_trials``: the study's total of
-    COMPLETE trials; a trial beyond it is PRUNED before it simulates (see the module docstring)."""
+    COMPLETE trials; a trial beyond it is PRUNED before it simulates (see the module docstring).
+    ``seed`` (the sampler's of :func:`trial_seeded_sampler`): each trial records its
+    ``sampler_seed``; ``trial_attrs``: further user attributes every trial records (the command)."""
     import optuna
 
     import crash_env
@@ -121,6 +202,10 @@ def make_objective(space, base, *, failure_tcss: float, two_objective: bool, n_t
 
     def objective(trial):
         trial.set_user_attr("worker", worker)
+        for k, v in (trial_attrs or {}).items():
+            trial.set_user_attr(k, v)
+        if seed is not None:
+            trial.set_user_attr("sampler_seed", trial_seed(seed, trial.number))
         if n_trials is not None and not _within_budget(trial, n_trials):
             trial.set_user_attr("skipped", SKIPPED_BUDGET)
             raise optuna.TrialPruned(SKIPPED_BUDGET)
@@ -155,13 +240,13 @@ def _worker(args: argparse.Namespace, worker: int, threads: int | None) -> None:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     space = crash_env.design_space(args.space)
-    base = resolve_config(args.config, _overrides(args.set))
-    seed = None if args.seed is None else args.seed + worker
+    base = resolve_config(args.config, _overrides(args))
+    # trial n draws from SeedSequence((seed, n)) on every worker: distinct trials, distinct streams
     study = optuna.load_study(study_name=args.study_name, storage=open_storage(args.storage, args.heartbeat),
-                              sampler=make_sampler(args.sampler, seed, n_startup=args.n_startup,
-                                                   population=args.population))
+                              sampler=trial_seeded_sampler(args.sampler, args.seed, n_startup=args.n_startup,
+                                                           population=args.population))
     objective = make_objective(space, base, failure_tcss=args.failure_tcss, two_objective=args.two_objective,
-                               n_trials=args.n_trials)
+                               n_trials=args.n_trials, seed=args.seed, trial_attrs={"command": args.command})
 
     def pause_after_skip(study, trial):
         # a skipped trial waits for the trials ahead of it; do not spin on the storage meanwhile
@@ -173,10 +258,11 @@ def _worker(args: argparse.Namespace, worker: int, threads: int | None) -> None:
                    gc_after_trial=False)
 
 
-def _overrides(items):
-    from crash_env.config import parse_overrides
+def _overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The config overrides of ``--set`` and ``--fidelity``."""
+    from crash_env.config import parse_overrides, with_fidelity
 
-    return parse_overrides(items or [])
+    return with_fidelity(parse_overrides(args.set or []), args.fidelity)
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -187,11 +273,19 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--space", default="table4", help="design space: table4, free or a YAML file")
     p.add_argument("--config", default="paper", help="base scenario: paper, small or a YAML path")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="config override (repeatable)")
+    p.add_argument("--fidelity", choices=FIDELITIES, default=None,
+                   help="integration.fidelity of the search (default: the config's; = --set integration.fidelity=...)")
+    p.add_argument("--confirm-top", type=int, default=0, metavar="K",
+                   help="after the search, simulate the K best distinct designs again at --confirm-fidelity: "
+                        "confirmed.csv and the rank agreement (default 0: none)")
+    p.add_argument("--confirm-fidelity", choices=FIDELITIES, default="paper",
+                   help="fidelity of --confirm-top (default paper)")
     p.add_argument("--study-name", default=None, help="default: <sampler>-<space>")
     p.add_argument("--storage", default=None, help="RDB URL or journal:PATH (default sqlite <out>/study.db)")
     p.add_argument("--out", type=Path, default=None, help="output folder (default runs/optuna/<study-name>)")
     p.add_argument("--n-workers", type=int, default=1, help="local worker processes (default 1)")
-    p.add_argument("--seed", type=int, default=0, help="sampler seed (worker k uses seed + k)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="sampler seed: trial n is drawn with the seed SeedSequence((seed, n)) (default 0)")
     p.add_argument("--n-startup", type=int, default=10, help="random trials before TPE/GP/CMA-ES model (default 10)")
     p.add_argument("--population", type=int, default=20, help="NSGA-II population (default 20)")
     p.add_argument("--two-objective", action="store_true", help="TCSS and leading-car acceleration (implied by nsga2)")
@@ -205,7 +299,14 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="no progress bar (trials done of --n-trials, best so far, time left; quiet when "
                         "stderr is not a terminal: one refresh a minute)")
     args = p.parse_args(argv)
+    args.command = command_line(p.prog, argv)
     problems = []
+    if args.confirm_top < 0:
+        problems.append(f"--confirm-top {args.confirm_top}: must be >= 0")
+    try:
+        _overrides(args)
+    except ConfigError as exc:
+        problems += exc.problems
     if args.sampler not in SAMPLERS:
         problems.append(f"--sampler {args.sampler!r}: must be one of {list(SAMPLERS)}")
     for flag in ("n_trials", "n_workers", "population"):
@@ -241,7 +342,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     # bad input is refused here, before any worker starts or any simulation runs
     space = crash_env.design_space(args.space)
-    base = resolve_config(args.config, _overrides(args.set))
+    base = resolve_config(args.config, _overrides(args))
+    if args.confirm_top and base.integration.fidelity == args.confirm_fidelity:
+        raise SystemExit(f"--confirm-top {args.confirm_top}: the search already runs at fidelity "
+                         f"{args.confirm_fidelity!r}; search with --fidelity fast to confirm at paper")
     args.out.mkdir(parents=True, exist_ok=True)
     directions = ["minimize", "minimize"] if args.two_objective else ["minimize"]
     study = optuna.create_study(study_name=args.study_name, storage=open_storage(args.storage, args.heartbeat),
@@ -249,10 +353,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     if [d.name.lower() for d in study.directions] != directions:
         raise SystemExit(f"study {args.study_name!r} in {args.storage} has {len(study.directions)} objective(s); "
                          f"this run asks for {len(directions)}: use another --study-name")
+    check_identity(study, study_identity(args, base, space), args)
     study.set_metric_names(["tcss", "leading_car_acceleration"][: len(directions)])
-    study.set_user_attr("sampler", args.sampler)
-    study.set_user_attr("space", space.describe())
-    study.set_user_attr("optuna_version", optuna.__version__)
     done = len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
     if done < args.n_trials:
         from crash_env.progress import StudyProgress
@@ -264,6 +366,39 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             _run_workers(args)
     study = optuna.load_study(study_name=args.study_name, storage=open_storage(args.storage, args.heartbeat))
     return write_outputs(study, space, base, args)
+
+
+#: what a study is made with, stored in its user_attrs at creation and compared on every resume:
+#: the provenance fields that set the numbers (crash_env.provenance.IDENTITY_FIELDS), the space,
+#: the penalty of a failed run and the sampler's settings (the sequence a resume continues)
+STUDY_FIELDS = (*IDENTITY_FIELDS, "space", "failure_tcss", "sampler", "seed", "n_startup", "population")
+
+
+def study_identity(args: argparse.Namespace, base, space) -> dict[str, Any]:
+    """The values of :data:`STUDY_FIELDS` for this run."""
+    prov = provenance(base)
+    return {**{k: prov[k] for k in IDENTITY_FIELDS}, "space": space.describe(), "failure_tcss": args.failure_tcss,
+            "sampler": args.sampler, "seed": args.seed, "n_startup": args.n_startup, "population": args.population}
+
+
+def check_identity(study, identity: dict[str, Any], args: argparse.Namespace) -> None:
+    """A new study (no trials, no stored identity) stores ``identity`` in its user_attrs; a
+    resumed one must match it field by field, else the run is refused here, before any
+    simulation, naming each field with the stored value and this run's."""
+    import optuna
+
+    stored = study.user_attrs
+    if "config_hash" not in stored and not study.get_trials(deepcopy=False):
+        for k, v in identity.items():
+            study.set_user_attr(k, v)
+        study.set_user_attr("optuna_version", optuna.__version__)
+        study.set_user_attr("command", args.command)
+        return
+    bad = identity_mismatches(stored, identity, STUDY_FIELDS)
+    if bad:
+        raise SystemExit(f"study {args.study_name!r} in {args.storage} was made with other settings; this run "
+                         "would mix them into it, so nothing was run:\n" + "\n".join(f"  - {b}" for b in bad)
+                         + "\nresume with the study's settings, or start another study (--study-name or --out)")
 
 
 def _run_workers(args: argparse.Namespace) -> None:
@@ -300,22 +435,28 @@ def write_outputs(study, space, base, args) -> dict[str, Any]:
     trials = study.get_trials(deepcopy=False)
     complete = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
     names = list(space.names)
+    prov = {**provenance(base, seeds=args.seed, command=args.command)}
+    # the study's own provenance: every row of trials.csv was made with it (check_identity)
+    const = {k: study.user_attrs.get(k) for k in (*IDENTITY_FIELDS, "seed")}
+
     def write_csv(fh):
         w = csv.writer(fh)
         metrics = study.metric_names or [f"value_{i}" for i in range(len(study.directions))]
         w.writerow(["number", "state", *metrics, *names, "tube_stroke", "status", "penalised", "worker",
-                    "retry_of"])
+                    "retry_of", "sampler_seed", "command", *const])
         for t in trials:
             vals = t.values or [None] * len(study.directions)
             d = t.user_attrs.get("design", {})
             w.writerow([t.number, t.state.name, *vals, *(t.params.get(n) for n in names), d.get("tube_stroke"),
                         t.user_attrs.get("status"), t.user_attrs.get("penalised"), t.user_attrs.get("worker"),
-                        t.system_attrs.get("failed_trial")])
+                        t.system_attrs.get("failed_trial"), t.user_attrs.get("sampler_seed"),
+                        t.user_attrs.get("command"), *const.values()])
 
     atomic_output(args.out / "trials.csv", write_csv)
     summary: dict[str, Any] = {"study": study.study_name, "sampler": args.sampler, "n_complete": len(complete),
-                               "n_trials": len(trials), "storage": args.storage}
+                               "n_trials": len(trials), "storage": args.storage, "provenance": prov}
     if not complete:
+        atomic_output(args.out / "best.json", lambda fh: fh.write(json.dumps(summary, indent=1, default=str)))
         return summary
     if len(study.directions) == 1:
         best = study.best_trial
@@ -331,11 +472,55 @@ def write_outputs(study, space, base, args) -> dict[str, Any]:
     result = simulate(cfg)
     summary.update({"best_number": best.number, "best_values": best.values, "best_design": design,
                     "resimulated_tcss": result.tcss, "resimulated_status": result.status})
-    text = json.dumps({"summary": summary, "result": result.to_dict()}, indent=1, default=str)
+    if args.confirm_top:
+        summary["confirm"] = confirm_top(complete, space, base, args, const)
+    # best.json: the printed summary, plus the best design's full result
+    text = json.dumps({**summary, "result": result.to_dict()}, indent=1, default=str)
     atomic_output(args.out / "best.json", lambda fh: fh.write(text))
     if not args.no_plots:
         _plots(study, complete, names, args.out)
     return summary
+
+
+def confirm_top(complete, space, base, args, const: dict[str, Any]) -> dict[str, Any]:
+    """The ``--confirm-top`` K best distinct designs of the study (by TCSS, the first objective)
+    simulated again at the search's fidelity and at ``--confirm-fidelity``
+    (:meth:`crash_env.benchmark.Problem.confirm`); ``confirmed.csv`` (rank, trial, design, both
+    TCSS and statuses, provenance) and the Spearman rank agreement of the two scores."""
+    import crash_env
+
+    chosen, seen = [], set()
+    for t in sorted(complete, key=lambda t: (t.values[0], t.number)):
+        design = space.complete(dict(t.params))
+        key = tuple(sorted(design.items()))
+        if key not in seen:
+            seen.add(key)
+            chosen.append((t, design))
+        if len(chosen) == args.confirm_top:
+            break
+    prob = crash_env.problem(base, space)
+    conf = prob.confirm([d for _, d in chosen], args.confirm_fidelity)
+    names = list(space.names) + (["tube_stroke"] if space.tied_energy is not None else [])
+    lo, hi = conf.fidelity, conf.confirm_fidelity
+    confirm_hash = provenance(prob.at_fidelity(hi).config)["config_hash"]
+    rows = conf.rows()
+
+    def write_csv(fh):
+        w = csv.writer(fh)
+        w.writerow(["rank", "number", *names, f"tcss_{lo}", f"status_{lo}", f"tcss_{hi}", f"status_{hi}",
+                    *const, f"config_hash_{hi}", "command"])
+        for i, ((t, d), r) in enumerate(zip(chosen, rows), 1):
+            w.writerow([i, t.number, *(d.get(n) for n in names), r[f"tcss_{lo}"], r[f"status_{lo}"],
+                        r[f"tcss_{hi}"], r[f"status_{hi}"], *const.values(), confirm_hash, args.command])
+
+    atomic_output(args.out / "confirmed.csv", write_csv)
+    scored = [(r[f"tcss_{hi}"], i) for i, r in enumerate(rows) if r[f"tcss_{hi}"] is not None]
+    best = min(scored)[1] if scored else None
+    return {"k": len(rows), "fidelity": hi, "spearman": conf.spearman, "pvalue": conf.pvalue,
+            "n_ranked": conf.n_ranked, "file": str(args.out / "confirmed.csv"),
+            f"best_tcss_{hi}": rows[best][f"tcss_{hi}"] if best is not None else None,
+            f"best_design_{hi}": rows[best]["design"] if best is not None else None,
+            f"best_number_{hi}": chosen[best][0].number if best is not None else None}
 
 
 def _plots(study, complete, names, out: Path) -> None:
@@ -384,7 +569,7 @@ def _plots(study, complete, names, out: Path) -> None:
 def main(argv=None) -> int:
     args = parse_args(argv)
     summary = run(args)
-    print(json.dumps({k: v for k, v in summary.items() if k != "pareto"}, indent=1, default=str))
+    print(json.dumps(summary, indent=1, default=str))  # best.json's fields but the full result
     return 0
 
 

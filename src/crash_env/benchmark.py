@@ -13,7 +13,9 @@ and the Optuna baseline (``agents/optuna_search.py``):
 - ``random_design(rng)``, ``check_constraints(design)`` (a list of violations, empty when the
   design is admissible), ``simulate(design, conditions=None)`` (a :class:`SimResult`),
   ``objective_values(result)`` and ``constraint_values(result)`` (how far a run came to its
-  failure limits).
+  failure limits);
+- ``confirm(designs, fidelity="paper")``: the designs simulated at the problem's fidelity and at
+  another, with the rank agreement of the two scores (:class:`Confirmation`).
 
 Failures stay explicit: a run that does not end normally has ``result.ok`` false and no TCSS;
 how a learner is charged for it is the caller's choice (:func:`failure_penalty`).
@@ -33,7 +35,7 @@ from .config import Config, load_config
 from .design import DesignError, DesignSpace, design_space
 from .metrics import FAILURE_TCSS
 
-__all__ = ["Problem", "problem", "CONDITIONS", "OBJECTIVES", "PENALTIES", "FAILURE_TCSS",
+__all__ = ["Problem", "Confirmation", "problem", "CONDITIONS", "OBJECTIVES", "PENALTIES", "FAILURE_TCSS",
            "failure_penalty", "constraint_values"]
 
 #: The scenario variables, in observation order: name -> (config key, unit, normalisation range,
@@ -136,11 +138,47 @@ def constraint_values(result) -> dict[str, float]:
 
 
 @dataclass(frozen=True)
+class Confirmation:
+    """Designs scored at two fidelities (:meth:`Problem.confirm`): per design, in the order given,
+    the TCSS and status at the problem's ``fidelity`` and at ``confirm_fidelity`` (TCSS None for a
+    failed run), and the Spearman rank correlation of the two scores over the designs scored at
+    both (``scipy.stats.spearmanr``; None when fewer than two are, or a score is constant)."""
+
+    fidelity: str
+    confirm_fidelity: str
+    designs: list[dict[str, Any]]
+    tcss: list[float | None]
+    status: list[str]
+    confirmed_tcss: list[float | None]
+    confirmed_status: list[str]
+    spearman: float | None
+    pvalue: float | None
+    n_ranked: int
+
+    def rows(self) -> list[dict[str, Any]]:
+        """One dict per design: ``design``, ``tcss_<fidelity>``, ``status_<fidelity>`` and the same
+        at ``confirm_fidelity``."""
+        a, b = self.fidelity, self.confirm_fidelity
+        return [{"design": d, f"tcss_{a}": t, f"status_{a}": s, f"tcss_{b}": ct, f"status_{b}": cs}
+                for d, t, s, ct, cs in zip(self.designs, self.tcss, self.status, self.confirmed_tcss,
+                                           self.confirmed_status)]
+
+
+@dataclass(frozen=True, repr=False)
 class Problem:
     """See the module docstring. Build one with :func:`problem`."""
 
     config: Config
     design_space: DesignSpace
+
+    def __repr__(self) -> str:
+        return (f"Problem(config={self.config.name!r}, space={self.design_space.name!r}, "
+                f"fidelity={self.fidelity!r}, objectives={list(OBJECTIVES)})")
+
+    @property
+    def fidelity(self) -> str:
+        """The config's ``integration.fidelity`` (``"paper"`` or ``"fast"``)."""
+        return self.config.integration.fidelity
 
     @property
     def conditions(self) -> dict[str, dict[str, Any]]:
@@ -211,6 +249,45 @@ class Problem:
         from .simulation import simulate
 
         return simulate(self.config_for(design, conditions))
+
+    def at_fidelity(self, fidelity: str) -> "Problem":
+        """The same problem with the config's ``integration.fidelity`` set to ``fidelity``."""
+        from dataclasses import replace
+
+        from .config import with_fidelity
+
+        return replace(self, config=load_config(self.config, with_fidelity({}, fidelity)))
+
+    def confirm(self, designs: "list[Mapping[str, Any]]", fidelity: str = "paper", *,
+                threads: int | None = None) -> Confirmation:
+        """Simulate ``designs`` (all variables given) at the problem's fidelity and at ``fidelity``
+        (one parallel batch each, :func:`crash_env.simulation.simulate_batch`) and rank-correlate
+        the two TCSS: the protocol "search at ``fast``, confirm the best designs at ``paper``".
+        Every design is checked before anything runs."""
+        import warnings
+
+        from scipy.stats import spearmanr
+
+        from .simulation import simulate_batch
+
+        designs = [self.design_space.complete(dict(d)) for d in designs]
+        target = self.at_fidelity(fidelity)
+        here = [self.config_for(d) for d in designs]
+        there = [target.config_for(d) for d in designs]
+        res_here = simulate_batch(here, threads=threads) if designs else []
+        res_there = simulate_batch(there, threads=threads) if designs else []
+        tcss = [self.objective_values(r)["tcss"] for r in res_here]
+        confirmed = [self.objective_values(r)["tcss"] for r in res_there]
+        both = [(a, b) for a, b in zip(tcss, confirmed) if a is not None and b is not None]
+        rho = p = None
+        if len(both) >= 2:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # a constant score: no rank, reported as None
+                r = spearmanr([a for a, _ in both], [b for _, b in both])
+            if math.isfinite(r.statistic):
+                rho, p = float(r.statistic), float(r.pvalue)
+        return Confirmation(self.fidelity, fidelity, designs, tcss, [r.status for r in res_here], confirmed,
+                            [r.status for r in res_there], rho, p, len(both))
 
     @staticmethod
     def objective_values(result) -> dict[str, float | None]:

@@ -62,7 +62,7 @@ def test_optuna_nsga2_two_objectives(tmp_path):
     assert len(rows) == 3
     assert all(float(r["leading_car_acceleration"]) > 0 for r in rows)
     assert (out / "pareto.png").stat().st_size > 0
-    best = json.loads((out / "best.json").read_text())["summary"]
+    best = json.loads((out / "best.json").read_text())
     assert len(best["best_values"]) == 2 and best["pareto"]
 
 

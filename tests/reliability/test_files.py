@@ -109,7 +109,8 @@ def test_search_outputs_interrupted_keep_the_previous_files(tmp_path, tiny_confi
     study = optuna.create_study(storage=f"sqlite:///{out / 'study.db'}", study_name="files")
     objective = optuna_search.make_objective(space, tiny_config, failure_tcss=1000.0, two_objective=False, n_trials=3)
     study.optimize(objective, n_trials=2)
-    args = argparse.Namespace(out=out, sampler="random", storage="sqlite", no_plots=False)
+    args = argparse.Namespace(out=out, sampler="random", storage="sqlite", no_plots=False, seed=0, command=None,
+                              confirm_top=0)
     optuna_search.write_outputs(study, space, tiny_config, args)
     names = ["best.json", "history.png", "params.png", "trials.csv"]
     assert sorted(p.name for p in out.iterdir() if p.name != "study.db") == names
@@ -136,5 +137,5 @@ def test_search_outputs_interrupted_keep_the_previous_files(tmp_path, tiny_confi
     optuna_search.write_outputs(study, space, tiny_config, args)  # the rerun
     with open(out / "trials.csv", newline="", encoding="utf-8") as fh:
         assert len(list(csv_mod.DictReader(fh))) == 3
-    assert json.loads((out / "best.json").read_text())["summary"]["n_complete"] == 3
+    assert json.loads((out / "best.json").read_text())["n_complete"] == 3
     assert not _leftovers(out)

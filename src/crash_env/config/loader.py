@@ -17,8 +17,8 @@ from pydantic import BaseModel, ValidationError
 from .base import did_you_mean
 from .schema import Config
 
-__all__ = ["ConfigError", "load_config", "resolve_config", "parse_overrides", "apply_overrides", "CONFIG_DIRS",
-           "named_configs", "named_config_path"]
+__all__ = ["ConfigError", "load_config", "resolve_config", "parse_overrides", "with_fidelity", "FIDELITIES",
+           "apply_overrides", "CONFIG_DIRS", "named_configs", "named_config_path"]
 
 
 class ConfigError(ValueError):
@@ -181,6 +181,27 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
             out[key] = yaml_load(text)
         except yaml.YAMLError as exc:
             raise ConfigError([f"--set {key}={text!r}: value is not valid YAML ({exc.problem})"]) from None
+    return out
+
+
+#: the fidelities of ``integration.fidelity`` (the ``--fidelity`` flag of the baselines)
+FIDELITIES = ("paper", "fast")
+
+
+def with_fidelity(overrides: Mapping[str, Any] | None, fidelity: str | None) -> dict[str, Any]:
+    """``overrides`` with ``integration.fidelity = fidelity`` (``fidelity`` None: unchanged): the
+    ``--fidelity`` flag as the override it stands for. Refused when ``overrides`` already sets
+    another fidelity, or ``fidelity`` is not one of :data:`FIDELITIES`."""
+    out = dict(overrides or {})
+    if fidelity is None:
+        return out
+    if fidelity not in FIDELITIES:
+        raise ConfigError([f"--fidelity {fidelity!r}: must be one of {list(FIDELITIES)}"])
+    given = out.get("integration.fidelity", fidelity)
+    if given != fidelity:
+        raise ConfigError([f"--fidelity {fidelity} and --set integration.fidelity={given}: two fidelities; "
+                           "give one"])
+    out["integration.fidelity"] = fidelity
     return out
 
 
