@@ -33,6 +33,8 @@ import sys
 from pathlib import Path
 
 from crash_env.benchmark import FAILURE_TCSS
+from crash_env.config import FIDELITIES
+from crash_env.provenance import command_line
 
 from . import train_sb3
 from .common import run_optuna, seed_stats, separation
@@ -49,7 +51,8 @@ def _best_so_far(values: list[float], budget: int) -> list[float]:
     return out
 
 
-def run_rl(method: str, budget: int, seed: int, env_kw: dict, out: Path, n_envs: int | None) -> list[float]:
+def run_rl(method: str, budget: int, seed: int, env_kw: dict, out: Path, n_envs: int | None,
+           command: str | None = None) -> list[float]:
     sets = [f"training.total_timesteps={budget}", "training.eval_freq=0", "training.checkpoint_freq=0",
             f"training.seed={seed}"]
     settings = train_sb3.load_settings(ROOT / "configs" / "agents" / f"{method}.yaml", sets)
@@ -64,30 +67,39 @@ def run_rl(method: str, budget: int, seed: int, env_kw: dict, out: Path, n_envs:
     if method == "sac":
         hp["learning_starts"] = min(hp.get("learning_starts", 64), max(1, budget // 4))
     log: list = []
-    train_sb3.train(settings, out / f"{method}-seed{seed}", design_log=log, quiet=True)
+    train_sb3.train(settings, out / f"{method}-seed{seed}", design_log=log, quiet=True, command=command)
     fail = env_kw.get("failure_tcss", FAILURE_TCSS)
     return [r["tcss"] if r["tcss"] is not None else fail for r in log]
 
 
-def evaluate(methods, budget: int, seeds, env_kw: dict, out: Path, n_envs: int | None = None) -> dict:
+def evaluate(methods, budget: int, seeds, env_kw: dict, out: Path, n_envs: int | None = None,
+             command: str | None = None) -> dict:
+    from crash_env.config import resolve_config
+    from crash_env.provenance import provenance
+
     out.mkdir(parents=True, exist_ok=True)
+    prov = provenance(resolve_config(env_kw.get("config", "paper"), env_kw.get("overrides")), seeds=list(seeds),
+                      command=command)
+    (out / "provenance.json").write_text(json.dumps({**prov, "methods": list(methods), "budget": budget,
+                                                     "env": env_kw}, indent=1, default=str), encoding="utf-8")
     curves: dict[str, list[list[float]]] = {}
     for m in methods:
         for seed in seeds:
             if m in ("ppo", "sac"):
-                values = run_rl(m, budget, seed, env_kw, out, n_envs)
+                values = run_rl(m, budget, seed, env_kw, out, n_envs, command)
             else:
                 values = run_optuna(m, budget, seed, env_kw)
             if len(values) < budget:
                 raise RuntimeError(f"{m} seed {seed}: only {len(values)} of {budget} simulations")
             curves.setdefault(m, []).append(_best_so_far(values, budget))
+    const = {k: prov[k] for k in ("config_hash", "fidelity", "model_fingerprint", "crash_env_version")}
     with open(out / "curves.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(["method", "seed", "simulations", "best_tcss"])
+        w.writerow(["method", "seed", "simulations", "best_tcss", *const])
         for m, cs in curves.items():
             for seed, c in zip(seeds, cs):
                 for k, v in enumerate(c, 1):
-                    w.writerow([m, seed, k, v])
+                    w.writerow([m, seed, k, v, *const.values()])
     rows = []
     for m, cs in curves.items():
         row = {"method": m, "seeds": len(cs), "budget": budget}
@@ -115,7 +127,7 @@ def evaluate(methods, budget: int, seeds, env_kw: dict, out: Path, n_envs: int |
                 md.append(f"| {m} | {s['gap']:.4f} | {s['spread']:.4f} | {'yes' if s['separate'] else 'no'} |")
     (out / "table.md").write_text("\n".join(md) + "\n", encoding="utf-8")
     _plot(curves, budget, out / "best_vs_simulations.png")
-    return {"table": rows, "out": str(out)}
+    return {"table": rows, "out": str(out), "provenance": prov}
 
 
 def _plot(curves, budget, path: Path) -> None:
@@ -146,6 +158,8 @@ def main(argv=None) -> int:
     p.add_argument("--config", default="paper")
     p.add_argument("--space", default="table4")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="config override (repeatable)")
+    p.add_argument("--fidelity", choices=FIDELITIES, default=None,
+                   help="integration.fidelity of every method (default: the config's; = --set integration.fidelity=...)")
     p.add_argument("--n-envs", type=int, default=None, help="RL: designs per batched call (default: the YAML's)")
     p.add_argument("--out", type=Path, default=Path("runs") / "evaluate")
     args = p.parse_args(argv)
@@ -157,19 +171,24 @@ def main(argv=None) -> int:
         problems.append(f"--seeds {args.seeds}: must be distinct")
     if args.n_envs is not None and args.n_envs < 1:
         problems.append(f"--n-envs {args.n_envs}: must be >= 1")
+    from crash_env.config import ConfigError, parse_overrides, with_fidelity
+
+    try:
+        overrides = with_fidelity(parse_overrides(args.set or []), args.fidelity)
+    except ConfigError as exc:
+        problems += exc.problems
     if problems:
         p.error("; ".join(problems))
-    from crash_env.config import parse_overrides
-
     # the fixed scenario only: the optimisers search one scenario's design, so must the agents
     env_kw = {"config": args.config, "space": args.space, "scenario": "fixed"}
-    if args.set:
-        env_kw["overrides"] = parse_overrides(args.set)
+    if overrides:
+        env_kw["overrides"] = overrides
     # refuse bad env settings before any method runs
     from crash_env.env import TrainCrashEnv
 
     TrainCrashEnv(**env_kw)
-    summary = evaluate(args.methods, args.budget, args.seeds, env_kw, args.out, args.n_envs)
+    summary = evaluate(args.methods, args.budget, args.seeds, env_kw, args.out, args.n_envs,
+                       command=command_line(p.prog, argv))
     print((args.out / "table.md").read_text(encoding="utf-8"))
     print(json.dumps({"out": summary["out"]}))
     return 0

@@ -37,7 +37,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from crash_env.config import FIDELITIES
 from crash_env.config.base import did_you_mean
+from crash_env.provenance import command_line
 
 ALGOS = ("ppo", "sac")
 SECTIONS = {
@@ -95,6 +97,7 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
             problems.append(f"--set {dotted}: expected section.key=value")
         else:
             settings[parts[0]][parts[1]] = value
+    fidelity = flags.pop("fidelity", None)
     for k, v in flags.items():
         if v is None:
             continue
@@ -104,6 +107,17 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
             settings["env"][k] = v
         else:
             settings["training"][k] = v
+    if fidelity is not None:  # --fidelity: the env's override integration.fidelity
+        from crash_env.config import ConfigError, with_fidelity
+
+        ov = settings["env"].get("overrides") or {}
+        try:
+            settings["env"]["overrides"] = with_fidelity(ov, fidelity)
+        except ConfigError as exc:
+            problems += [p.replace("--set integration.fidelity", "env.overrides.integration.fidelity")
+                         for p in exc.problems]
+        except (TypeError, ValueError):
+            problems.append(f"env.overrides = {ov!r}: must be a mapping of dotted config keys")
     algo = settings["algo"]
     if algo not in ALGOS:
         problems.append(f"algo = {algo!r}: must be one of {list(ALGOS)}")
@@ -168,8 +182,10 @@ def _tensorboard_available() -> bool:
     return True
 
 
-def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None, quiet: bool = False) -> dict:
-    """Train as ``settings`` say; write the outputs to ``out``; return a summary dict."""
+def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None, quiet: bool = False,
+          command: str | None = None) -> dict:
+    """Train as ``settings`` say; write the outputs to ``out``; return a summary dict (with the
+    run's provenance: config hash, fidelity, model fingerprint, version, seeds, ``command``)."""
     from crash_env.extras import require
 
     require("stable_baselines3", "python -m agents.train_sb3")
@@ -184,6 +200,12 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
     out.mkdir(parents=True, exist_ok=True)
     log = design_log if design_log is not None else []
     venv = TrainCrashVectorEnv(num_envs=tr["n_envs"], **env_kw)  # bad env settings fail here
+    from crash_env.provenance import provenance
+
+    prov = provenance(venv._setup.base, seeds={"training": tr["seed"], "eval": tr["seed"] + 10_000},
+                      command=command)
+    (out / "provenance.json").write_text(json.dumps({**prov, "settings": s}, indent=1, default=str),
+                                         encoding="utf-8")
     nm = s["normalize"]
     # VecMonitor inside VecNormalize: episode statistics (ep_rew_mean) and designs.csv stay raw -TCSS
     vec = VecMonitor(_design_log_wrapper(sb3_vec_env(venv), log))
@@ -237,14 +259,16 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
                "policy_tcss": infos[0]["tcss"], "policy_status": infos[0]["status"],
                "best_seen_tcss": best["tcss"] if best else None, "best_seen_design": best["design"] if best else None,
                "best_seen_at": best["sim"] if best else None, "tensorboard": _tensorboard_available(),
-               "normalize": nm}
+               "normalize": nm, "provenance": prov}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str), encoding="utf-8")
     with open(out / "designs.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         names = list(venv.design_space.names) + (["tube_stroke"] if venv.design_space.tied_energy else [])
-        w.writerow(["sim", "reward", "tcss", "status", *names])
+        const = {k: prov[k] for k in ("config_hash", "fidelity", "model_fingerprint", "crash_env_version")}
+        w.writerow(["sim", "reward", "tcss", "status", *names, *const, "seed", "command"])
         for r in log:
-            w.writerow([r["sim"], r["reward"], r["tcss"], r["status"], *((r["design"] or {}).get(k) for k in names)])
+            w.writerow([r["sim"], r["reward"], r["tcss"], r["status"], *((r["design"] or {}).get(k) for k in names),
+                        *const.values(), tr["seed"], command])
     vec.close()
     return summary
 
@@ -257,6 +281,8 @@ def main(argv=None) -> int:
     p.add_argument("--scenario", choices=("fixed", "random"), default=None)
     p.add_argument("--config", default=None, help="base scenario (paper, small or a YAML path)")
     p.add_argument("--space", default=None, help="design space (table4, free or a YAML path)")
+    p.add_argument("--fidelity", choices=FIDELITIES, default=None,
+                   help="integration.fidelity of the env (= --set 'env.overrides={integration.fidelity: ...}')")
     p.add_argument("--timesteps", dest="total_timesteps", type=int, default=None, help="simulations for learning")
     p.add_argument("--n-envs", type=int, default=None)
     p.add_argument("--seed", type=int, default=None)
@@ -265,9 +291,9 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     settings = load_settings(args.settings, args.set, algo=args.algo, scenario=args.scenario, config=args.config,
                              space=args.space, total_timesteps=args.total_timesteps, n_envs=args.n_envs,
-                             seed=args.seed)
+                             seed=args.seed, fidelity=args.fidelity)
     out = args.out or Path("runs") / "sb3" / f"{settings['algo']}-{settings['env'].get('scenario', 'fixed')}"
-    summary = train(settings, out)
+    summary = train(settings, out, command=command_line(p.prog, argv))
     print(json.dumps(summary, indent=1, default=str))
     return 0
 

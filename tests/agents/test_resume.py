@@ -171,3 +171,47 @@ def test_fidelity_flags_are_refused_when_they_disagree(tmp_path, capsys):
     assert optuna_search._overrides(args) == {"integration.fidelity": "fast"}
     with pytest.raises(SystemExit, match="already runs at fidelity 'paper'"):
         search(tmp_path / "p", "--n-trials", "1", "--confirm-top", "2", fidelity="paper")
+
+
+SB3_TINY = ("env.overrides={trainsets.moving.cars: " + CAR + ", trainsets.standing.cars: " + CAR
+            + ", scenario.end_time: 0.1}")
+
+
+def test_train_sb3_fidelity_flag_and_the_run_folder_records_its_provenance(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from agents import train_sb3
+
+    with pytest.raises(SystemExit, match="--fidelity fast and env.overrides.integration.fidelity=paper"):
+        train_sb3.load_settings(None, ["env.overrides={integration.fidelity: paper}"], fidelity="fast")
+    out = tmp_path / "ppo"
+    argv = [str(optuna_search.Path(__file__).resolve().parents[2] / "configs" / "agents" / "ppo.yaml"),
+            "--fidelity", "fast", "--timesteps", "4", "--n-envs", "2", "--set", SB3_TINY,
+            "--set", "training.eval_freq=0", "--set", "training.checkpoint_freq=0",
+            "--set", "hyperparameters.n_steps=2", "--set", "hyperparameters.batch_size=4", "--out", str(out)]
+    assert train_sb3.main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    prov = json.loads((out / "provenance.json").read_text())
+    assert summary["provenance"] == {k: v for k, v in prov.items() if k != "settings"}
+    assert prov["fidelity"] == "fast" and prov["seeds"] == {"training": 0, "eval": 10000}
+    assert prov["command"].startswith("python -m agents.train_sb3 ") and "--fidelity fast" in prov["command"]
+    assert prov["settings"]["env"]["overrides"]["integration.fidelity"] == "fast"
+    with open(out / "designs.csv", newline="", encoding="utf-8") as fh:
+        logged = list(csv.DictReader(fh))
+    assert logged and all({k: r[k] for k in PROVENANCE} == {k: str(prov[k]) for k in PROVENANCE}
+                          and r["seed"] == "0" and r["command"] == prov["command"] for r in logged)
+
+
+def test_evaluate_fidelity_flag_and_provenance(tmp_path, capsys):
+    from agents import evaluate
+
+    with pytest.raises(SystemExit):
+        evaluate.main(["--fidelity", "paper", "--set", "integration.fidelity=fast", "--out", str(tmp_path)])
+    assert "two fidelities" in capsys.readouterr().err
+    out = tmp_path / "eval"
+    assert evaluate.main(["--methods", "random", "--budget", "2", "--seeds", "0", "1", "--fidelity", "fast",
+                          *TINY[:-2], "--out", str(out)]) == 0
+    prov = json.loads((out / "provenance.json").read_text())
+    assert prov["fidelity"] == "fast" and prov["seeds"] == [0, 1] and "--fidelity fast" in prov["command"]
+    assert prov["env"]["overrides"]["integration.fidelity"] == "fast"
+    with open(out / "curves.csv", newline="", encoding="utf-8") as fh:
+        assert all(r["fidelity"] == "fast" and r["config_hash"] == prov["config_hash"] for r in csv.DictReader(fh))
