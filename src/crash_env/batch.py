@@ -20,7 +20,7 @@ from .design import DesignError, DesignSpace, design_space
 __all__ = ["design_configs", "evaluate_batch"]
 
 
-def design_configs(designs: Sequence[Mapping[str, Any]], space: "str | DesignSpace" = "free",
+def design_configs(designs: Sequence[Mapping[str, Any]], space: "str | DesignSpace" = "table4",
                    config: "str | os.PathLike | Mapping | Config" = "paper", *,
                    partial: bool = True) -> list[Config]:
     """One validated :class:`Config` per design: the base ``config`` with the design's overrides.
@@ -53,15 +53,16 @@ def design_configs(designs: Sequence[Mapping[str, Any]], space: "str | DesignSpa
     return out
 
 
-def evaluate_batch(designs: Sequence[Mapping[str, Any]], *, space: "str | DesignSpace" = "free",
+def evaluate_batch(designs: Sequence[Mapping[str, Any]], *, space: "str | DesignSpace" = "table4",
                    config: "str | os.PathLike | Mapping | Config" = "paper",
                    threads: int | None = None) -> list:
     """Simulate a list of physical designs in one parallel compiled call.
 
-    ``designs``: e.g. ``[{"tube_force": 1.2e6, "tube_stroke": 1.62}, ...]`` with names of
-    ``space`` (default ``"free"``: ``tube_force`` [N], ``tube_stroke`` [m],
-    ``anti_climber_force`` [N], ``intermediate_overload`` ``"instability" | "shear"``); a
-    variable left out keeps ``config``'s value; in ``"table4"`` the stroke follows the force.
+    ``designs``: e.g. ``[{"tube_force": 1.2e6, "anti_climber_force": 1.5e6}, ...]`` with names
+    of ``space`` (default ``"table4"``, the env's: ``tube_force`` [N], ``anti_climber_force``
+    [N], ``intermediate_overload`` ``"instability" | "shear"``, the stroke following the force;
+    ``"free"`` adds ``tube_stroke`` [m] as a variable of its own); a variable left out keeps
+    ``config``'s value.
     ``config``: the base scenario (name, path, mapping or Config). ``threads``: Numba threads
     (default: all). Returns one :class:`~crash_env.simulation.SimResult` per design, in order; a
     diverged design has ``ok == False`` (status ``"diverged"``, ...) and ``tcss is None`` (no exception).

@@ -90,7 +90,7 @@ def test_sb3_adapter(fake_sim):
 
 def test_evaluate_batch_takes_physical_designs(fake_sim):
     designs = [{"tube_force": f, "tube_stroke": s} for s, f in crash_env.design.TABLE4_SCHEMES]
-    results = crash_env.evaluate_batch(designs)
+    results = crash_env.evaluate_batch(designs, space="free")
     assert fake_sim.batch_sizes == [6] and len(results) == 6
     base = crash_env.resolve_config("paper")
     for d, r in zip(designs, results):
@@ -100,7 +100,8 @@ def test_evaluate_batch_takes_physical_designs(fake_sim):
                                                crash_env.shear_force_for(d["tube_force"])})
         assert r.tcss == fake_sim.tcss(cfg)
     with pytest.raises(DesignError) as err:
-        crash_env.evaluate_batch([{"tube_force": 1.2e6}, {"tube_forse": 1.2e6}, {"tube_stroke": float("nan")}])
+        crash_env.evaluate_batch([{"tube_force": 1.2e6}, {"tube_forse": 1.2e6}, {"tube_stroke": float("nan")}],
+                                 space="free")
     assert "designs[1]: 'tube_forse'" in str(err.value) and "designs[2]: tube_stroke = nan" in str(err.value)
     assert fake_sim.batch_sizes == [6]  # nothing ran for the bad batch
     with pytest.raises(DesignError, match="must be a list of dicts"):

@@ -26,8 +26,8 @@ import json, sys
 import crash_env
 designs, base = json.loads(sys.argv[1]), json.loads(sys.argv[2])
 cfg = crash_env.load_config(sys.argv[3], base)
-single = [crash_env.evaluate_batch([d], config=cfg)[0] for d in designs]
-batch = crash_env.evaluate_batch(designs[::-1], config=cfg, threads=1)[::-1]
+single = [crash_env.evaluate_batch([d], space="free", config=cfg)[0] for d in designs]
+batch = crash_env.evaluate_batch(designs[::-1], space="free", config=cfg, threads=1)[::-1]
 print(json.dumps({"single": [r.tcss.hex() for r in single], "batch": [r.tcss.hex() for r in batch],
                   "kinetic": [float(r.history["energy/kinetic"].sum()).hex() for r in single]}))
 """
@@ -40,12 +40,12 @@ def base():
 
 @pytest.fixture(scope="module")
 def singles(base):
-    return [crash_env.evaluate_batch([d], config=base)[0] for d in DESIGNS]
+    return [crash_env.evaluate_batch([d], space="free", config=base)[0] for d in DESIGNS]
 
 
 def test_same_input_same_bits_across_runs(base, singles):
     for d, first in zip(DESIGNS, singles):
-        again = crash_env.evaluate_batch([d], config=base)[0]
+        again = crash_env.evaluate_batch([d], space="free", config=base)[0]
         assert first.ok and again.tcss.hex() == first.tcss.hex()
         for name in first.history.names():
             assert np.array_equal(again.history[name], first.history[name], equal_nan=True), name
@@ -55,7 +55,7 @@ def test_same_input_same_bits_at_every_batch_position_and_thread_count(base, sin
     want = [r.tcss.hex() for r in singles]
     for order in ([0, 1, 2], [2, 0, 1], [1, 2, 0]):
         for threads in (1, 2):
-            res = crash_env.evaluate_batch([DESIGNS[i] for i in order], config=base, threads=threads)
+            res = crash_env.evaluate_batch([DESIGNS[i] for i in order], space="free", config=base, threads=threads)
             assert [r.tcss.hex() for r in res] == [want[i] for i in order], (order, threads)
     # one design repeated fills every slot of a batch with the same bits
     cfg = crash_env.batch.design_configs([DESIGNS[1]], "free", base)[0]
