@@ -87,7 +87,11 @@ class TrainCrashVectorEnv(VectorEnv):
         self._scenarios = [given if given is not None else self._setup.draw(self.np_random)
                            for _ in range(self.num_envs)]
         self._obs = np.stack([self._setup.observe(s) for s in self._scenarios])
-        return self._obs.copy(), {}
+        # per sub-env what TrainCrashEnv.reset gives, in Gymnasium's vector form (arrays and masks)
+        infos: dict[str, Any] = {}
+        for i, sc in enumerate(self._scenarios):
+            infos = self._add_info(infos, {"scenario": dict(sc)}, i)
+        return self._obs.copy(), infos
 
     def _check_actions(self, actions) -> tuple[list[dict], list[bool]]:
         arr = as_array(actions, "actions")
