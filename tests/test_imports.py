@@ -11,7 +11,7 @@ def test_model_side_does_not_import_heavy_packages(paper_path):
         "import sys, crash_env\n"
         f"cfg = crash_env.load_config({str(paper_path)!r})\n"
         "crash_env.vehicle_matrices(cfg, 0); crash_env.modal_analysis(cfg)\n"
-        "heavy = [m for m in ('torch', 'optuna', 'stable_baselines3', 'matplotlib', 'gymnasium') if m in sys.modules]\n"
+        "heavy = [m for m in ('torch', 'optuna', 'stable_baselines3', 'matplotlib') if m in sys.modules]\n"
         "print(','.join(heavy))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

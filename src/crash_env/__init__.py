@@ -1,13 +1,12 @@
 """crash_env: three-dimensional collision dynamics of trainsets as a design-search problem.
 
 The public names are imported lazily so that ``import crash_env`` stays cheap (no Numba
-compilation, no torch, no matplotlib).
+compilation, no torch, no matplotlib); it imports gymnasium, to register ``TrainCrash-v0``.
 """
 
 from __future__ import annotations
 
 import importlib
-import sys
 from typing import Any
 
 __version__ = "0.1.0"
@@ -60,10 +59,10 @@ def __dir__() -> list[str]:
 
 
 # ---- TrainCrash-v0 registration -------------------------------------------------------------------
-# gym.register needs gymnasium, which ``import crash_env`` does not load (tests/test_imports.py).
-# If gymnasium is already imported, register now; otherwise a one-shot import hook registers the
-# env right after gymnasium's own import finishes, so both ``import crash_env; import gymnasium;
-# gym.make("TrainCrash-v0")`` and ``gym.make("crash_env:TrainCrash-v0")`` work.
+# Registered with gymnasium.register when crash_env is imported, as Gymnasium documents for a
+# third-party package: ``import crash_env`` (or ``gym.make("crash_env:TrainCrash-v0")``, which
+# imports it) makes ``gym.make("TrainCrash-v0")`` work. The entry points are strings, so this
+# imports gymnasium only, not the env.
 
 ENV_ID = "TrainCrash-v0"
 
@@ -71,7 +70,7 @@ ENV_ID = "TrainCrash-v0"
 def _register_envs() -> None:
     import gymnasium
 
-    if ENV_ID not in gymnasium.registry:
+    if ENV_ID not in gymnasium.registry:  # a re-import registers nothing twice
         gymnasium.register(
             id=ENV_ID,
             entry_point="crash_env.env:TrainCrashEnv",
@@ -79,29 +78,4 @@ def _register_envs() -> None:
         )
 
 
-class _RegisterAfterGymnasiumImport:
-    """Meta-path finder that wraps gymnasium's loader once, to register after it executes."""
-
-    def find_spec(self, name, path=None, target=None):
-        if name != "gymnasium":
-            return None
-        sys.meta_path.remove(self)  # one shot; also keeps find_spec below from recursing
-        import importlib.util
-
-        spec = importlib.util.find_spec(name)
-        if spec is None or spec.loader is None or not hasattr(spec.loader, "exec_module"):
-            return spec
-        exec_module = spec.loader.exec_module
-
-        def exec_then_register(module):
-            exec_module(module)
-            _register_envs()
-
-        spec.loader.exec_module = exec_then_register
-        return spec
-
-
-if "gymnasium" in sys.modules:
-    _register_envs()
-elif not any(isinstance(f, _RegisterAfterGymnasiumImport) for f in sys.meta_path):
-    sys.meta_path.insert(0, _RegisterAfterGymnasiumImport())
+_register_envs()

@@ -218,8 +218,9 @@ def test_make_by_module_id_and_import_orders():
 
 
 def test_import_crash_env_stays_light():
+    """``import crash_env`` loads gymnasium (to register TrainCrash-v0) and nothing heavier."""
     code = ("import sys, crash_env\n"
-            "print(','.join(m for m in ('gymnasium', 'optuna', 'torch', 'stable_baselines3', 'matplotlib', 'numba')"
+            "print(','.join(m for m in ('optuna', 'torch', 'stable_baselines3', 'matplotlib', 'numba', 'crash_env.env')"
             " if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
