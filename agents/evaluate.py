@@ -53,7 +53,7 @@ def _best_so_far(values: list[float], budget: int) -> list[float]:
 
 def run_rl(method: str, budget: int, seed: int, env_kw: dict, out: Path, n_envs: int | None,
            command: str | None = None) -> list[float]:
-    sets = [f"training.total_timesteps={budget}", "training.eval_freq=0", "training.checkpoint_freq=0",
+    sets = [f"training.n_timesteps={budget}", "training.eval_freq=0", "training.checkpoint_freq=0",
             f"training.seed={seed}"]
     settings = train_sb3.load_settings(ROOT / "configs" / "agents" / f"{method}.yaml", sets)
     settings["env"].update(env_kw)

@@ -16,14 +16,20 @@ log remains), ``vecnormalize.pkl`` (reward normalisation statistics), ``designs.
 (every training simulation: index, TCSS, status, design), ``summary.json`` (the
 deterministic policy's design in the config's scenario, simulated, and the best design seen).
 
-Rewards are normalised by default (``normalize: {reward: true}``, SB3's ``VecNormalize``; the
-reasons are in ``configs/agents/ppo.yaml``); the episode statistics and ``designs.csv`` keep the
-raw ``-TCSS``. A progress bar (SB3's, tqdm + rich) shows simulations done and time left on a
+Rewards are normalised by default (``normalize: {norm_obs: false, norm_reward: true, clip_reward:
+10}``, SB3's ``VecNormalize``; the reasons are in ``configs/agents/ppo.yaml``); the episode
+statistics and ``designs.csv`` keep the raw ``-TCSS``. A progress bar (SB3's, tqdm + rich) shows simulations done and time left on a
 terminal (``training.progress_bar``).
 
 Settings come from the YAML file (keys ``algo``, ``env``, ``training``, ``normalize``, ``hyperparameters``;
-see ``configs/agents/*.yaml``); ``--set section.key=value`` and the flags override them. A
-misspelt key or hyperparameter is refused before anything is built.
+see ``configs/agents/*.yaml``); ``--set section.key=value`` and the flags override them. The keys
+SB3 and the RL Baselines3 Zoo share pass through as they are: ``training.n_timesteps``,
+``hyperparameters`` (the algorithm's arguments, ``policy`` among them, default ``MlpPolicy``),
+``normalize`` (``VecNormalize``'s arguments, e.g. ``{norm_obs: false, norm_reward: true}``, or
+``true`` / ``false``; a section given replaces the default, ``VecNormalize``'s own defaults
+filling the rest). A misspelt key, hyperparameter or ``VecNormalize`` argument is refused before
+anything is built; ``training.total_timesteps``, ``normalize.reward`` and ``normalize.obs`` are
+refused with the Zoo's name to use instead.
 """
 
 from __future__ import annotations
@@ -45,16 +51,19 @@ ALGOS = ("ppo", "sac")
 SECTIONS = {
     "algo": None,
     "env": {"config", "space", "scenario", "scenario_ranges", "failure_tcss", "penalty", "overrides", "threads"},
-    "training": {"total_timesteps", "n_envs", "seed", "eval_freq", "n_eval_episodes", "checkpoint_freq",
+    "training": {"n_timesteps", "n_envs", "seed", "eval_freq", "n_eval_episodes", "checkpoint_freq",
                  "progress_bar"},
-    "normalize": {"reward", "obs", "clip_reward"},
-    "hyperparameters": None,  # checked against the algorithm's signature
+    "normalize": None,  # VecNormalize's own arguments, checked against its signature
+    "hyperparameters": None,  # the algorithm's arguments (policy among them), checked against its signature
 }
-DEFAULT_TRAINING = {"total_timesteps": 4096, "n_envs": 8, "seed": 0, "eval_freq": 0, "n_eval_episodes": 1,
+DEFAULT_TRAINING = {"n_timesteps": 4096, "n_envs": 8, "seed": 0, "eval_freq": 0, "n_eval_episodes": 1,
                     "checkpoint_freq": 0, "progress_bar": True}
 #: reward normalisation by default (VecNormalize): scored runs pay about -3 to -13 on the paper
 #: config, a failed one -1000; raw, a few failures dominate the value loss (see configs/agents/)
-DEFAULT_NORMALIZE = {"reward": True, "obs": False, "clip_reward": 10.0}
+DEFAULT_NORMALIZE = {"norm_obs": False, "norm_reward": True, "clip_reward": 10.0}
+#: keys refused with the RL Baselines3 Zoo's name for them (SB3's and the Zoo's, passed as they are)
+RENAMED = {"training.total_timesteps": "training.n_timesteps", "normalize.reward": "normalize.norm_reward",
+           "normalize.obs": "normalize.norm_obs"}
 
 
 def _algo_class(name: str):
@@ -72,6 +81,7 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
 
     settings: dict[str, Any] = {"algo": "ppo", "env": {}, "training": {}, "normalize": {}, "hyperparameters": {}}
     problems: list[str] = []
+    yaml_normalize = False  # whether the file gives the normalize section (else ours is the default)
     if path is not None:
         if not Path(path).is_file():
             raise SystemExit(f"agent settings {str(path)!r}: no such file")
@@ -83,10 +93,14 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
                 problems.append(f"{path}: {k}: unknown section{did_you_mean(k, SECTIONS)}")
             elif k == "algo":
                 settings["algo"] = v
+            elif k == "normalize" and isinstance(v, bool):  # the Zoo's normalize: true | false
+                settings[k] = {} if v else {"norm_obs": False, "norm_reward": False}
+                yaml_normalize = True
             elif not isinstance(v, dict):
                 problems.append(f"{path}: {k} = {v!r}: must be a mapping")
             else:
                 settings[k] = dict(v)
+                yaml_normalize = yaml_normalize or k == "normalize"
     for dotted, value in parse_overrides(sets or []).items():
         parts = dotted.split(".", 1)
         if parts[0] not in SECTIONS:
@@ -121,12 +135,16 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
     algo = settings["algo"]
     if algo not in ALGOS:
         problems.append(f"algo = {algo!r}: must be one of {list(ALGOS)}")
-    for section in ("env", "training", "normalize"):
-        for k in settings[section]:
-            if k not in SECTIONS[section]:
+    for section in ("env", "training", "normalize", "hyperparameters"):
+        for k in list(settings[section]):
+            if f"{section}.{k}" in RENAMED:
+                problems.append(f"{section}.{k}: not a key; use {RENAMED[f'{section}.{k}']} (the RL Zoo's name, "
+                                "passed to SB3 as it is)")
+                del settings[section][k]
+            elif SECTIONS[section] is not None and k not in SECTIONS[section]:
                 problems.append(f"{section}.{k}: unknown key{did_you_mean(k, SECTIONS[section])}")
     training = {**DEFAULT_TRAINING, **settings["training"]}
-    for k in ("total_timesteps", "n_envs"):
+    for k in ("n_timesteps", "n_envs"):
         v = training[k]
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             problems.append(f"training.{k} = {v!r}: must be an integer >= 1")
@@ -137,19 +155,27 @@ def load_settings(path: Path | None, sets: list[str] | None = None, **flags) -> 
     settings["training"] = training
     if not isinstance(training["progress_bar"], bool):
         problems.append(f"training.progress_bar = {training['progress_bar']!r}: must be true or false")
-    norm = {**DEFAULT_NORMALIZE, **settings["normalize"]}
-    for k in ("reward", "obs"):
-        if not isinstance(norm[k], bool):
+    # a normalize section given is VecNormalize's arguments as they are (its defaults for the rest)
+    norm = dict(settings["normalize"]) if yaml_normalize else {**DEFAULT_NORMALIZE, **settings["normalize"]}
+    for k in ("norm_obs", "norm_reward"):
+        if k in norm and not isinstance(norm[k], bool):
             problems.append(f"normalize.{k} = {norm[k]!r}: must be true or false")
-    c = norm["clip_reward"]
-    if isinstance(c, bool) or not isinstance(c, (int, float)) or not c > 0 or c != c or c == float("inf"):
-        problems.append(f"normalize.clip_reward = {c!r}: must be a finite number > 0 (in standard deviations)")
+    for k in ("clip_obs", "clip_reward"):
+        c = norm.get(k, 10.0)
+        if isinstance(c, bool) or not isinstance(c, (int, float)) or not c > 0 or c != c or c == float("inf"):
+            problems.append(f"normalize.{k} = {c!r}: must be a finite number > 0 (in standard deviations)")
     settings["normalize"] = norm
     if algo in ALGOS:
-        params = set(inspect.signature(_algo_class(algo).__init__).parameters) - {"self", "policy", "env"}
+        params = set(inspect.signature(_algo_class(algo).__init__).parameters) - {"self", "env"}
         for k in settings["hyperparameters"]:
             if k not in params:
                 problems.append(f"hyperparameters.{k}: not a {algo.upper()} argument{did_you_mean(k, params)}")
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        params = set(inspect.signature(VecNormalize.__init__).parameters) - {"self", "venv", "training"}
+        for k in norm:
+            if k not in params:
+                problems.append(f"normalize.{k}: not a VecNormalize argument{did_you_mean(k, params)}")
     if problems:
         raise SystemExit("invalid agent settings:\n" + "\n".join(f"  - {p}" for p in problems))
     return settings
@@ -206,13 +232,13 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
                       command=command)
     (out / "provenance.json").write_text(json.dumps({**prov, "settings": s}, indent=1, default=str),
                                          encoding="utf-8")
-    nm = s["normalize"]
+    # VecNormalize's arguments as given, its discount the algorithm's unless given
+    nm = {"gamma": hp.get("gamma", 0.99), **s["normalize"]}
     # VecMonitor inside VecNormalize: episode statistics (ep_rew_mean) and designs.csv stay raw -TCSS
     vec = VecMonitor(_design_log_wrapper(sb3_vec_env(venv), log))
-    if nm["reward"] or nm["obs"]:
+    if nm.get("norm_reward", True) or nm.get("norm_obs", True):
         # one-step episodes: the discounted return is the reward, so this scales by its running std
-        vec = VecNormalize(vec, norm_obs=nm["obs"], norm_reward=nm["reward"], clip_reward=float(nm["clip_reward"]),
-                           gamma=hp.get("gamma", 0.99))
+        vec = VecNormalize(vec, **nm)
     vec.seed(tr["seed"])
     outputs = [make_output_format("csv", str(out))]
     if not quiet:
@@ -222,7 +248,8 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
     else:
         print("note: the 'tensorboard' package is not installed, so no TensorBoard logs are written "
               f"(pip install 'crash-env[analysis]'); the training log is in {out / 'progress.csv'}", file=sys.stderr)
-    model = _algo_class(algo)("MlpPolicy", vec, seed=tr["seed"], verbose=0, **hp)
+    hp = {"policy": "MlpPolicy", **hp}
+    model = _algo_class(algo)(env=vec, seed=tr["seed"], verbose=0, **hp)
     model.set_logger(Logger(str(out), outputs))
     callbacks = []
     n = tr["n_envs"]
@@ -233,7 +260,7 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
         # the same wrapper chain as the training env (SB3 syncs VecNormalize layer by layer)
         eval_env = VecMonitor(_design_log_wrapper(sb3_vec_env(TrainCrashVectorEnv(num_envs=1, **env_kw)), []))
         if isinstance(vec, VecNormalize):  # EvalCallback syncs the statistics; rewards stay raw
-            eval_env = VecNormalize(eval_env, training=False, norm_obs=nm["obs"], norm_reward=False)
+            eval_env = VecNormalize(eval_env, training=False, **{**nm, "norm_reward": False})
         eval_env.seed(tr["seed"] + 10_000)
         callbacks.append(EvalCallback(eval_env, eval_freq=max(tr["eval_freq"] // n, 1),
                                       n_eval_episodes=tr["n_eval_episodes"], deterministic=True,
@@ -242,7 +269,7 @@ def train(settings: dict[str, Any], out: Path, *, design_log: list | None = None
     # SB3's bar (tqdm + rich, both dependencies): simulations done of total, rate, time left; on a
     # non-terminal stderr it stays off and the logger's tables (every rollout) are the progress
     bar = tr["progress_bar"] and not quiet and sys.stderr.isatty()
-    model.learn(total_timesteps=tr["total_timesteps"], callback=callbacks or None, progress_bar=bar)
+    model.learn(total_timesteps=tr["n_timesteps"], callback=callbacks or None, progress_bar=bar)
     model.save(out / "model")
     if isinstance(vec, VecNormalize):
         vec.save(str(out / "vecnormalize.pkl"))  # VecNormalize.load(path, venv) to evaluate the model
@@ -283,14 +310,15 @@ def main(argv=None) -> int:
     p.add_argument("--space", default=None, help="design space (table4, free or a YAML path)")
     p.add_argument("--fidelity", choices=FIDELITIES, default=None,
                    help="integration.fidelity of the env (= --set 'env.overrides={integration.fidelity: ...}')")
-    p.add_argument("--timesteps", dest="total_timesteps", type=int, default=None, help="simulations for learning")
+    p.add_argument("--timesteps", dest="n_timesteps", type=int, default=None,
+                   help="simulations for learning (training.n_timesteps)")
     p.add_argument("--n-envs", type=int, default=None)
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
     settings = load_settings(args.settings, args.set, algo=args.algo, scenario=args.scenario, config=args.config,
-                             space=args.space, total_timesteps=args.total_timesteps, n_envs=args.n_envs,
+                             space=args.space, n_timesteps=args.n_timesteps, n_envs=args.n_envs,
                              seed=args.seed, fidelity=args.fidelity)
     out = args.out or Path("runs") / "sb3" / f"{settings['algo']}-{settings['env'].get('scenario', 'fixed')}"
     summary = train(settings, out, command=command_line(p.prog, argv))

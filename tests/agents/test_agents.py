@@ -84,7 +84,7 @@ def test_train_sb3_end_to_end(tmp_path, algo, extra):
         assert "'tensorboard' package is not installed" in res.stderr
     else:  # in the folder the docs name, not the output root
         assert list((out / "tb").glob("events.out.tfevents.*")) and not list(out.glob("events.out.tfevents.*"))
-    assert summary["normalize"]["reward"] is True and (out / "vecnormalize.pkl").is_file()  # default
+    assert summary["normalize"]["norm_reward"] is True and (out / "vecnormalize.pkl").is_file()  # default
     with open(out / "designs.csv", newline="") as fh:
         designs = list(csv.DictReader(fh))
     assert len(designs) == summary["simulations"]
