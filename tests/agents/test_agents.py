@@ -62,7 +62,7 @@ def test_optuna_nsga2_two_objectives(tmp_path):
     assert len(rows) == 3
     assert all(float(r["leading_car_acceleration"]) > 0 for r in rows)
     assert (out / "pareto.png").stat().st_size > 0
-    best = json.loads((out / "best.json").read_text())["summary"]
+    best = json.loads((out / "best.json").read_text())
     assert len(best["best_values"]) == 2 and best["pareto"]
 
 
@@ -84,7 +84,7 @@ def test_train_sb3_end_to_end(tmp_path, algo, extra):
         assert "'tensorboard' package is not installed" in res.stderr
     else:  # in the folder the docs name, not the output root
         assert list((out / "tb").glob("events.out.tfevents.*")) and not list(out.glob("events.out.tfevents.*"))
-    assert summary["normalize"]["reward"] is True and (out / "vecnormalize.pkl").is_file()  # default
+    assert summary["normalize"]["norm_reward"] is True and (out / "vecnormalize.pkl").is_file()  # default
     with open(out / "designs.csv", newline="") as fh:
         designs = list(csv.DictReader(fh))
     assert len(designs) == summary["simulations"]
