@@ -130,6 +130,20 @@ def test_overrides_from_python_and_cli_agree(paper_path):
         crash_env.load_config(paper_path, ["scenario.impact_speed"])
 
 
+def test_an_override_may_set_a_field_the_file_leaves_to_its_default(paper_path):
+    """The heading coupler's instability block in paper.yaml leaves imperfection_seed to its
+    default: the schema has the key, so an override sets it; a typo is still refused."""
+    assert crash_env.load_config(paper_path).devices.heading_coupler.instability.imperfection_seed == 0
+    c = crash_env.load_config(paper_path, ["devices.heading_coupler.instability.imperfection_seed=3"])
+    assert c.devices.heading_coupler.instability.imperfection_seed == 3
+    assert _problems({"devices.heading_coupler.instability.imperfection_sed": 3}) == [
+        "override 'devices.heading_coupler.instability.imperfection_sed': no key "
+        "'devices.heading_coupler.instability.imperfection_sed'; did you mean "
+        "'devices.heading_coupler.instability.imperfection_seed'?"]
+    assert _problems({"car_types.tram.carbody_cg_height": 1.0})[0].startswith(
+        "override 'car_types.tram.carbody_cg_height': no key 'car_types.tram'")
+
+
 def test_bad_files():
     (msg,) = _problems(None, "does/not/exist.yaml")
     assert msg.startswith("config file 'does/not/exist.yaml' does not exist")

@@ -185,8 +185,9 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
 
 
 def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
-    """Return a copy of ``raw`` with each dotted path replaced. Paths must exist (a typo is an
-    error with a suggestion, never a silently added key)."""
+    """Return a copy of ``raw`` with each dotted path replaced. Paths must exist in the file or
+    in the schema (a field left to its default; a typo is an error with a suggestion, never a
+    silently added key)."""
     data = copy.deepcopy(raw)
     problems = []
     for path, value in overrides.items():
@@ -201,8 +202,10 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
                     break
                 key: Any = int(part)
             elif isinstance(node, dict):
+                if part not in node and _node_at(parts[: depth + 1])[1] is not None:
+                    node[part] = {} if not last else value  # a schema field the file leaves to its default
                 if part not in node:
-                    hint = did_you_mean(part, node, path=parts[:depth])
+                    hint = did_you_mean(part, [*node, *_keys_of(parts[:depth])], path=parts[:depth])
                     problems.append(f"override {path!r}: no key {where!r}{hint}")
                     break
                 key = part
