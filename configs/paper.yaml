@@ -9,6 +9,8 @@
 #   [paper 4.1]   section 4.1 (scenario)
 #   [ref ...]     a published value named in docs/references.md (section given)
 #   [assumption]  the paper leaves this open (docs/model.md "open"); our choice, with the reason.
+#                 Those that can move a result have a range, a distribution and its why in the
+#                 `uncertainty:` section at the end, under a short name (the value here is its nominal).
 # Axes: x forward (moving train's travel), y left, z up; heights above the rail top.
 
 name: paper-48kmh-4car
@@ -315,3 +317,377 @@ verdicts:                       # pass / fail besides the TCSS; a failed one is 
                                 #   vertical offset while they press on each other
   survival_space_limit: 0.05    # [ref docs/references.md 5.3] EN 15227: 50 mm length reduction
   deceleration_limit: 49.03325  # [ref docs/references.md 5.3] EN 15227: 5 g mean over the pulse (reported)
+
+# Ranges of the [assumption]s that can move a result (docs/model.md, the open values):
+# name: {field: dotted path (a list: values that share one assumption and move together), low,
+# high, distribution (uniform | loguniform: in the logarithm, for values known to an order of
+# magnitude), why, fixed (true: kept at the value above)}. The section sets no value of the model;
+# an uncertainty study samples its entries that are not fixed, e.g.
+# --set uncertainty.stop_lift_clearance.fixed=true keeps that one at 60 mm.
+uncertainty:                    # ranges of the [assumption]s (docs/model.md, the open values)
+  # ---- car bodies and bogies
+  carbody_cg_height:
+    field: [car_types.cab_car.carbody_cg_height, car_types.intermediate_car.carbody_cg_height]
+    low: 1.70
+    high: 1.90
+    why: "no figure for this train: the spread we expect of high-speed EMU carbodies; 1.70 keeps the air-spring seats' rule at the worst corner of the suspension levers below"
+  bogie_half_spacing:
+    field: [car_types.cab_car.bogie_half_spacing, car_types.intermediate_car.bogie_half_spacing]
+    low: 8.50
+    high: 9.00
+    why: "17.5 m bogie centres are our reading of CR400-type cars; 17-18 m about 25-27 m high-speed cars, no source"
+  cab_nose_distance:
+    field: car_types.cab_car.front_end.distance
+    low: 13.5
+    high: 14.5
+    why: "the 27 m cab car and its nose ahead of the CG are assumed: +/-0.5 m, order of magnitude only"
+  cab_rear_end_distance:
+    field: car_types.cab_car.rear_end.distance
+    low: 12.75
+    high: 13.25
+    why: "cab car length assumed: +/-0.25 m, order of magnitude only"
+  intermediate_end_distance:
+    field: [car_types.intermediate_car.front_end.distance, car_types.intermediate_car.rear_end.distance]
+    low: 12.25
+    high: 12.75
+    why: "the 25 m intermediate car is assumed: +/-0.5 m over the car, order of magnitude only"
+  motor_spin_inertia:
+    field: bogie_types.power.wheelset.spin_inertia
+    low: 110.0
+    high: 250.0
+    why: "the trailer's wheels and discs without a motor up to a ~10 kg m^2 rotor at gear ratio ~2.8 (the value's comment)"
+  trailer_spin_inertia:
+    field: bogie_types.trailer.wheelset.spin_inertia
+    low: 70.0
+    high: 130.0
+    why: "Huo & Dai 2019's 84 kg m^2 scaled to this wheelset (72), heavier brake discs more (the value's comment)"
+  half_wheelbase:
+    field: [bogie_types.power.half_wheelbase, bogie_types.trailer.half_wheelbase]
+    low: 1.20
+    high: 1.35
+    why: "2.5 m is our reading of CRH3/CR400 bogies; 2.4-2.7 m the spread we expect of high-speed bogies, no source"
+  wheel_radius:
+    field: [bogie_types.power.wheel_radius, bogie_types.trailer.wheel_radius]
+    low: 0.43
+    high: 0.46
+    fixed: true
+    why: "new 920 mm wheels down to about 860 mm worn (order of a usual wear limit, no figure for this train); fixed: each value builds its own contact tables"
+  # ---- suspension
+  primary_longitudinal_damping:
+    field: suspension.primary.damping.x
+    low: 0.0
+    high: 1.0e4
+    why: "none given; axle-box rubber damps little: order of magnitude only"
+  primary_spring_half_spacing:
+    field: suspension.primary.lateral_half_spacing
+    low: 0.95
+    high: 1.05
+    why: "axle boxes about 2.0 m apart on standard-gauge bogies: +/-50 mm, order of magnitude only"
+  primary_frame_lever:
+    field: suspension.primary.frame_lever
+    low: 0.15
+    high: 0.21
+    why: "frame CG 0.61-0.67 m above the rail over springs at axle height: order of magnitude only"
+  secondary_longitudinal_damping:
+    field: suspension.secondary.damping.x
+    low: 0.0
+    high: 1.0e4
+    why: "none given besides the yaw dampers: order of magnitude only"
+  secondary_spring_half_spacing:
+    field: suspension.secondary.lateral_half_spacing
+    low: 0.90
+    high: 1.10
+    why: "air springs about 2.0 m apart: +/-0.2 m, order of magnitude only"
+  secondary_carbody_lever:
+    field: suspension.secondary.carbody_lever
+    low: 0.70
+    high: 0.85
+    why: "air-spring top 0.90-1.05 m above the rail: order of magnitude only"
+  secondary_frame_lever:
+    field: suspension.secondary.frame_lever
+    low: 0.12
+    high: 0.17
+    why: "air-spring seat 0.77-0.82 m above the rail: order of magnitude only; the high end keeps the seats' rule with the CG range above"
+  traction_rod_carbody_lever:
+    field: suspension.traction_rod.carbody_lever
+    low: 1.00
+    high: 1.40
+    why: "rod 0.35-0.75 m above the rail: order of magnitude only (it sets the bogie's pitch under braking)"
+  traction_rod_frame_lever:
+    field: suspension.traction_rod.frame_lever
+    low: 0.0
+    high: 0.20
+    why: "rod at the frame CG to 0.2 m below it: order of magnitude only"
+  anti_roll_bar_stiffness:
+    field: suspension.anti_roll_bar.stiffness
+    low: 1.0e6
+    high: 4.0e6
+    distribution: loguniform
+    why: "typical EMU anti-roll bar, no figure for this train: order of magnitude only"
+  yaw_damper_damping:
+    field: suspension.yaw_damper.damping
+    low: 1.0e5
+    high: 5.0e5
+    distribution: loguniform
+    why: "linear equivalent below the blow-off point, no data sheet: order of magnitude only"
+  yaw_damper_half_spacing:
+    field: suspension.yaw_damper.lateral_half_spacing
+    low: 1.20
+    high: 1.45
+    why: "dampers outside the frame, 2.4-2.9 m apart: order of magnitude only"
+  # ---- couplers
+  heading_coupler_height:
+    field: devices.heading_coupler.height
+    low: 0.95
+    high: 1.05
+    why: "1000 mm CRH-type coupler axis (our reading, no source at hand): +/-50 mm"
+  intermediate_coupler_height:
+    field: devices.intermediate_coupler.height
+    low: 0.90
+    high: 1.10
+    why: "semi-permanent bars need not sit at the heading coupler's height: +/-0.1 m, order of magnitude only"
+  heading_coupler_length:
+    field: devices.heading_coupler.length
+    low: 1.80
+    high: 2.00
+    fixed: true
+    why: "with anti_climber_protrusion it sets when the anti-climbers meet (at full coupler stroke); fixed so that one gap is sampled once"
+  intermediate_coupler_length:
+    field: devices.intermediate_coupler.length
+    low: 0.20
+    high: 0.35
+    why: "car ends 0.4-0.7 m apart: order of magnitude only"
+  heading_pivot_setback:
+    field: devices.heading_coupler.pivot_setback
+    low: 0.70
+    high: 1.50
+    why: "no vendor figure (EN 16019 leaves it to the vehicle): order of magnitude only; a design with a tube over 2.2 m needs low >= its bar rule's least setback"
+  intermediate_pivot_setback:
+    field: devices.intermediate_coupler.pivot_setback
+    low: 0.50
+    high: 0.80
+    why: "no vendor figure: order of magnitude only; 0.5 m keeps the bar rule at the short end of the coupler length and the long drop stroke"
+  swing_vertical_limit:
+    field: [devices.heading_coupler.swing.vertical_limit, devices.intermediate_coupler.swing.vertical_limit]
+    low: 0.07
+    high: 0.14
+    why: "4-8 deg about +/-60 mm of suspension travel over a 2 m bar; no vendor figure"
+  swing_horizontal_limit:
+    field: [devices.heading_coupler.swing.horizontal_limit, devices.intermediate_coupler.swing.horizontal_limit]
+    low: 0.17
+    high: 0.35
+    why: "10-20 deg: reverse curves need ~10 deg; no vendor figure"
+  swing_stop_stiffness:
+    field: [devices.heading_coupler.swing.stop_stiffness, devices.intermediate_coupler.swing.stop_stiffness]
+    low: 3.0e7
+    high: 3.0e8
+    distribution: loguniform
+    why: "stiff stops: order of magnitude only"
+  vertical_centring:
+    field: [devices.heading_coupler.swing.vertical_centring, devices.intermediate_coupler.swing.vertical_centring]
+    low: 1.0e4
+    high: 2.5e5
+    distribution: loguniform
+    why: "support springs, no figure: order of magnitude only (all far below the critical centring ~1e6 N m/rad)"
+  horizontal_centring:
+    field: [devices.heading_coupler.swing.horizontal_centring, devices.intermediate_coupler.swing.horizontal_centring]
+    low: 1.0e4
+    high: 2.5e5
+    distribution: loguniform
+    why: "plunger springs, no figure: order of magnitude only (all far below the critical centring ~1e6 N m/rad)"
+  pivot_friction:
+    field: [devices.heading_coupler.swing.pivot_friction, devices.intermediate_coupler.swing.pivot_friction]
+    low: 0.0
+    high: 0.2
+    why: "steel/steel of the order 0.1, no coupler figure: from a lubricated pivot (0) to dry steel (0.2)"
+  pivot_radius:
+    field: [devices.heading_coupler.swing.pivot_radius, devices.intermediate_coupler.swing.pivot_radius]
+    low: 0.06
+    high: 0.15
+    why: "spherical pivot of a 1.5 MN coupler: order of magnitude only"
+  buffer_unloading_ratio:
+    field: [devices.heading_coupler.buffer.unloading_ratio, devices.intermediate_coupler.buffer.unloading_ratio]
+    low: 0.3
+    high: 0.7
+    why: "no draft-gear figure: a wide band about one half, order of magnitude only"
+  transition_stiffness:
+    field: [devices.heading_coupler.transition_stiffness, devices.intermediate_coupler.transition_stiffness]
+    low: 3.0e7
+    high: 3.0e8
+    distribution: loguniform
+    why: "buffer limit to tube force over 2-20 mm: order of magnitude only"
+  rigid_stiffness:
+    field: [devices.heading_coupler.rigid_stiffness, devices.intermediate_coupler.rigid_stiffness]
+    low: 3.0e8
+    high: 3.0e9
+    distribution: loguniform
+    why: "solid block after the tube: order of magnitude only; the low end keeps the rule rigid >= transition"
+  instability_residual:
+    field: devices.intermediate_coupler.instability.residual_ratio
+    low: 0.1
+    high: 0.5
+    why: "the shape of Zhang et al. 2023 (paper Fig. 8 lost): order of magnitude only"
+  instability_drop_stroke:
+    field: devices.intermediate_coupler.instability.drop_stroke
+    low: 0.1
+    high: 0.4
+    why: "as the residual: order of magnitude only"
+  instability_deflection:
+    field: devices.intermediate_coupler.instability.deflection_angle
+    low: 0.02
+    high: 0.10
+    why: "as the residual: order of magnitude only; within the swing range's low end"
+  carrier_distance:
+    field: devices.heading_coupler.carrier.distance
+    low: 0.5
+    high: 1.0
+    why: "between the pivot and the headstock (the value's comment)"
+  carrier_clearance:
+    field: devices.heading_coupler.carrier.clearance
+    low: 0.0
+    high: 0.015
+    why: "play of a shank on its wear plate, no figure (the value's comment)"
+  carrier_stiffness:
+    field: devices.heading_coupler.carrier.stiffness
+    low: 3.0e7
+    high: 1.0e9
+    distribution: loguniform
+    why: "a steel bracket: order of magnitude only (the value's comment)"
+  carrier_strength:
+    field: devices.heading_coupler.carrier.strength
+    low: 2.0e5
+    high: 1.0e6
+    distribution: loguniform
+    why: "49 CFR 238.207's 445 kN is a US minimum, no EMU figure (the value's comment)"
+  carrier_friction:
+    field: devices.heading_coupler.carrier.friction
+    low: 0.1
+    high: 0.3
+    why: "shank on a steel wear plate, lubricated to dry (the value's comment)"
+  # ---- anti-climbers and stops
+  anti_climber_height:
+    field: devices.anti_climber.height
+    low: 1.0
+    high: 1.2
+    why: "no figure: +/-0.1 m, order of magnitude only"
+  anti_climber_protrusion:
+    field: devices.anti_climber.protrusion
+    low: 0.4
+    high: 0.6
+    why: "faces meet at full coupler stroke by design: +/-0.1 m of that gap, order of magnitude only"
+  interlock_stiffness:
+    field: devices.anti_climber.interlock_stiffness
+    low: 3.0e8
+    high: 3.0e9
+    distribution: loguniform
+    why: "steel teeth: order of magnitude only"
+  interlock_release_force:
+    field: devices.anti_climber.interlock_release_force
+    low: 5.0e5
+    high: 2.0e6
+    distribution: loguniform
+    why: "tooth strength of the order of the steady crush force: order of magnitude only"
+  anti_climber_plate_height:
+    field: devices.anti_climber.plate_height
+    low: 0.2
+    high: 0.4
+    why: "no figure: order of magnitude only"
+  stop_lateral_clearance:
+    field: devices.stops.secondary_lateral_clearance
+    low: 0.02
+    high: 0.06
+    why: "secondary lateral stop, no figure: order of magnitude only"
+  stop_bump_clearance:
+    field: devices.stops.secondary_vertical_clearance
+    low: 0.03
+    high: 0.08
+    why: "air-spring compression to its bump stop, no figure: order of magnitude only"
+  stop_lift_clearance:
+    field: devices.stops.secondary_vertical_extension_clearance
+    low: 0.04
+    high: 0.12
+    why: "air-spring lifting stop, no figure: order of magnitude only; 60 mm nominal, 80 and 120 mm compared in issue 24 (wheel lift 30 to 0 mm)"
+  primary_bump_clearance:
+    field: devices.stops.primary_vertical_clearance
+    low: 0.02
+    high: 0.05
+    why: "primary bump stop, no figure: order of magnitude only"
+  primary_lift_clearance:
+    field: devices.stops.primary_vertical_extension_clearance
+    low: 0.02
+    high: 0.04
+    why: "axle-box lifting stop: below the coil spring's ~40 mm static deflection (physical limit), no figure"
+  # ---- car ends
+  carbody_youngs_modulus:
+    field: car_ends.youngs_modulus
+    low: 6.8e10
+    high: 7.2e10
+    why: "aluminium alloys (a physical limit of the material)"
+  carbody_poisson_ratio:
+    field: car_ends.poisson_ratio
+    low: 0.32
+    high: 0.34
+    why: "aluminium alloys (a physical limit of the material)"
+  case_coefficient:
+    field: car_ends.case_coefficient
+    low: 0.5
+    high: 2.0
+    distribution: loguniform
+    why: "gamma of Eq. 10, no value given: order of magnitude only"
+  peak_force:
+    field: car_ends.peak_force
+    low: 2.0e6
+    high: 4.0e6
+    why: "P_max at or above the 2 MN EN 12663 P-I proof load; the high end order of magnitude only (2 vs 3 MN moves the TCSS by 4.65)"
+  transition_crush:
+    field: car_ends.transition_crush
+    low: 0.02
+    high: 0.10
+    why: "x_t2 - x_t1, no value given: order of magnitude only"
+  car_end_friction:
+    field: car_ends.friction
+    low: 0.2
+    high: 0.5
+    why: "dry metal on metal, no measured value for crushing car ends: order of magnitude only"
+  steady_ratio_max:
+    field: car_ends.steady_ratio_max
+    low: 0.6
+    high: 1.0
+    why: "thin-walled crush zones plateau at or below P_max (the value's comment); no figure for these ends"
+  contact_damping_ratio:
+    field: car_ends.contact_damping_ratio
+    low: 0.05
+    high: 0.5
+    why: "damping of a crushed structure's elastic branch: order of magnitude only (the value's comment)"
+  cab_crush_length:
+    field: car_ends.cab.length
+    low: 0.6
+    high: 1.5
+    why: "the FRA CEM train-to-train test crushed the front 0.9 m (the value's comment); no figure for this cab"
+  intermediate_crush_length:
+    field: car_ends.intermediate.length
+    low: 0.2
+    high: 0.8
+    why: "no figure: order of magnitude only (the value's comment)"
+  survival_stiffness:
+    field: [car_ends.cab.survival_stiffness, car_ends.intermediate.survival_stiffness]
+    low: 3.0e7
+    high: 1.0e9
+    distribution: loguniform
+    why: "another P_max over 3-100 mm past the zone: order of magnitude only (the value's comment)"
+  volume_ratio:
+    field: [car_ends.cab.volume_ratio, car_ends.intermediate.volume_ratio]
+    low: 0.05
+    high: 0.2
+    distribution: loguniform
+    why: "thin-walled extrusions, no figure for these sections: order of magnitude only"
+  cab_section_height:
+    field: car_ends.cab.section_bottom_height
+    low: 0.4
+    high: 0.8
+    why: "no figure: +/-0.2 m, order of magnitude only"
+  intermediate_section_height:
+    field: car_ends.intermediate.section_bottom_height
+    low: 0.4
+    high: 0.8
+    why: "no figure: +/-0.2 m, order of magnitude only"

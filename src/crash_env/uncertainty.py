@@ -6,8 +6,9 @@ values ``(n, d)`` to outputs ``(n,)`` or ``(n, k)``, and SALib's samplers and es
 extension of Sobol' sequences with the Jansen / Saltelli estimators and bootstrap confidence
 intervals; Morris' elementary effects) - none of them written here.
 
-``config_model`` makes such a model of a crash_env config: each sample row becomes one config
-(the inputs are dotted config paths) and the batch runs in one compiled call
+``config_inputs`` reads the inputs of a config's ``uncertainty`` section (its entries that are
+not fixed). ``config_model`` makes such a model of a crash_env config: each sample row becomes
+one config (each input sets its dotted config paths) and the batch runs in one compiled call
 (:func:`crash_env.simulation.simulate_batch`); a run without a TCSS gives ``failure`` (NaN by
 default, which the estimators refuse: pass a number, or read a failure indicator instead).
 
@@ -24,8 +25,8 @@ import numpy as np
 
 from .extras import require
 
-__all__ = ["UncertainInput", "SobolResult", "MorrisResult", "sobol_indices", "morris_screening", "config_model",
-           "DISTRIBUTIONS"]
+__all__ = ["UncertainInput", "SobolResult", "MorrisResult", "sobol_indices", "morris_screening", "config_inputs",
+           "config_model", "DISTRIBUTIONS"]
 
 #: how an input's range is sampled: uniform in the value, or uniform in its logarithm (a
 #: stiffness known to an order of magnitude)
@@ -34,14 +35,17 @@ DISTRIBUTIONS = ("uniform", "loguniform")
 
 @dataclass(frozen=True)
 class UncertainInput:
-    """One uncertain input: ``name`` (for a config model, its dotted path), ``low`` <= ``high``,
-    sampled by ``distribution`` (:data:`DISTRIBUTIONS`); ``why`` says where the range comes from."""
+    """One uncertain input: ``name``, ``low`` <= ``high``, sampled by ``distribution``
+    (:data:`DISTRIBUTIONS`); ``why`` says where the range comes from. For a config model,
+    ``fields`` are the dotted config paths the value is set on (all of them: one shared value);
+    none: the name is the path."""
 
     name: str
     low: float
     high: float
     distribution: str = "uniform"
     why: str = ""
+    fields: tuple[str, ...] = ()
 
     def __post_init__(self):
         problems = []
@@ -53,12 +57,19 @@ class UncertainInput:
                 problems.append(f"{self.name}.{k} = {v!r}: must be a finite number")
         if not problems and not self.low < self.high:
             problems.append(f"{self.name}: low < high must hold, but got (low={self.low:g}, high={self.high:g})")
+        if not isinstance(self.fields, tuple) or not all(isinstance(f, str) and f for f in self.fields):
+            problems.append(f"{self.name}.fields = {self.fields!r}: must be a tuple of dotted config paths")
         if self.distribution not in DISTRIBUTIONS:
             problems.append(f"{self.name}.distribution = {self.distribution!r}: must be one of {list(DISTRIBUTIONS)}")
         elif self.distribution == "loguniform" and not problems and self.low <= 0:
             problems.append(f"{self.name}: a loguniform range needs low > 0, got low = {self.low:g}")
         if problems:
             raise ValueError("; ".join(problems))
+
+    @property
+    def paths(self) -> tuple[str, ...]:
+        """The config paths this input sets."""
+        return self.fields or (self.name,)
 
     def to_unit(self) -> tuple[float, float]:
         """The range SALib samples: the value, or its natural logarithm."""
@@ -184,20 +195,50 @@ def morris_screening(model: Callable[[np.ndarray], Any], inputs: Sequence[Uncert
                         int(X.shape[0]))
 
 
+def config_inputs(config) -> list[UncertainInput]:
+    """The uncertain inputs of ``config`` (a Config, or what :func:`crash_env.config.load_config`
+    takes): one per entry of its ``uncertainty`` section that is not fixed and that the config
+    has (an entry under an optional section the config leaves out does not apply), named by
+    the entry, setting its fields. Refuses (ConfigError, one line per problem) a section whose
+    nominal, the config's own value, lies outside its range, or whose fields of one entry
+    differ: before anything is sampled."""
+    from .config import load_config
+    from .config.loader import ConfigError
+    from .config.uncertainty import nominal_problems, resolve
+
+    config = load_config(config)
+    problems = nominal_problems(config)
+    if problems:
+        raise ConfigError(problems)
+    out = []
+    for name, entry in config.uncertainty.items():
+        paths = tuple(p for p in entry.paths() if resolve(config, p).present)
+        if entry.fixed or not paths:
+            continue
+        out.append(UncertainInput(name, float(entry.low), float(entry.high), entry.distribution, entry.why, paths))
+    return out
+
+
 def config_model(config, inputs: Sequence[UncertainInput], reading: Callable | None = None, *,
                  failure: float = float("nan"), fixed: Mapping[str, Any] | None = None,
                  threads: int | None = None) -> Callable[[np.ndarray], np.ndarray]:
     """A model of ``config`` for :func:`sobol_indices` / :func:`morris_screening`: every sample
-    row sets the inputs (dotted config paths) over ``fixed`` overrides, the rows run as one batch,
-    and ``reading(result)`` (default: the TCSS) gives the output, ``failure`` for a run without
-    one. Bad paths or values are refused before anything runs (the config's own validation)."""
+    row sets the inputs (each on its :attr:`UncertainInput.paths`) over ``fixed`` overrides, the
+    rows run as one batch, and ``reading(result)`` (default: the TCSS) gives the output,
+    ``failure`` for a run without one. Bad paths or values are refused before anything runs (the
+    config's own validation). The rows' configs leave out the ``uncertainty`` section: it sets no
+    value of a run."""
     from .config import load_config
     from .simulation import simulate_batch
 
     base = load_config(config, dict(fixed or {}))
-    names = [i.name for i in inputs]
-    load_config(base, {n: float(i.low) for n, i in zip(names, inputs)})  # refuse a bad path or range now
-    load_config(base, {n: float(i.high) for n, i in zip(names, inputs)})
+    base = base.model_copy(update={"uncertainty": {}})
+
+    def overrides(row) -> dict:
+        return {p: float(v) for inp, v in zip(inputs, row) for p in inp.paths}
+
+    load_config(base, overrides([i.low for i in inputs]))  # refuse a bad path or range now
+    load_config(base, overrides([i.high for i in inputs]))
 
     def read(r) -> float:
         if reading is not None:
@@ -205,7 +246,7 @@ def config_model(config, inputs: Sequence[UncertainInput], reading: Callable | N
         return float(r.tcss) if r.tcss is not None else float(failure)
 
     def model(X: np.ndarray) -> np.ndarray:
-        cfgs = [load_config(base, {n: float(v) for n, v in zip(names, row)}) for row in X]
+        cfgs = [load_config(base, overrides(row)) for row in X]
         return np.array([read(r) for r in simulate_batch(cfgs, threads=threads)])
 
     return model

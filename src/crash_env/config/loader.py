@@ -187,8 +187,14 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
 def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
     """Return a copy of ``raw`` with each dotted path replaced. Paths must exist in the file or
     in the schema (a field left to its default; a typo is an error with a suggestion, never a
-    silently added key)."""
-    data = copy.deepcopy(raw)
+    silently added key). A deep copy, so that a value shared by a YAML alias (``swing: *swing``)
+    stays shared; the ``uncertainty`` section, when no path enters it, is shared with ``raw``
+    instead (it is most of the copying, and neither side changes it)."""
+    memo: dict = {}
+    section = raw.get("uncertainty") if isinstance(raw, dict) else None
+    if isinstance(section, dict) and all(str(p).split(".", 1)[0] != "uncertainty" for p in overrides):
+        memo[id(section)] = section
+    data = copy.deepcopy(raw, memo)
     problems = []
     for path, value in overrides.items():
         parts = str(path).split(".")

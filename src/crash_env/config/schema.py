@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-from pydantic import model_validator
+from pydantic import ValidationError, model_validator
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from .base import Section, did_you_mean, field
 from .devices import CarEnds, Devices
 from .scenario import Integration, Scenario, TCSSSettings, Verdicts
 from .track import Track
+from .uncertainty import UncertainField, range_errors
 from .vehicle import BogieType, CarType, Suspension, Trainsets
 from .wheel_rail import WheelRail
 
@@ -34,6 +36,9 @@ class Config(Section):
     integration: Integration
     tcss: TCSSSettings
     verdicts: Verdicts = field("", "pass / fail criteria besides the TCSS", default=Verdicts())
+    uncertainty: dict[str, UncertainField] = field(
+        "", "ranges of the uncertain inputs, by short name (config.uncertainty); sets no value of the model",
+        default={})
 
     @model_validator(mode="after")
     def _references_exist(self) -> "Config":
@@ -77,6 +82,16 @@ class Config(Section):
             )
         if problems:
             raise ValueError("; ".join(problems))
+        return self
+
+    @model_validator(mode="after")
+    def _uncertainty_ranges(self) -> "Config":
+        """One error per problem of the ``uncertainty`` section, each at its own key."""
+        errors = range_errors(self)
+        if errors:
+            raise ValidationError.from_exception_data("Config", [
+                InitErrorDetails(type=PydanticCustomError("uncertainty_range", "{rule}", {"rule": e.rule}),
+                                 loc=e.loc, input=e.value) for e in errors])
         return self
 
     # ---- derived quantities (computed here, never stored as defaults) -------------------------

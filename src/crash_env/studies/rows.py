@@ -191,7 +191,7 @@ def read_csv(path: str | os.PathLike) -> list[dict]:
 
 def config_hash(config) -> str:
     """Short hash of a validated config's values (resume and storage keys)."""
-    text = json.dumps(config.model_dump(mode="json"), sort_keys=True)
+    text = json.dumps(config.model_dump(mode="json", exclude={"uncertainty"}), sort_keys=True)  # sets no run value
     return hashlib.sha1(text.encode()).hexdigest()[:12]
 
 
