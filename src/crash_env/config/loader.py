@@ -206,9 +206,16 @@ def with_fidelity(overrides: Mapping[str, Any] | None, fidelity: str | None) -> 
 
 
 def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
-    """Return a copy of ``raw`` with each dotted path replaced. Paths must exist (a typo is an
-    error with a suggestion, never a silently added key)."""
-    data = copy.deepcopy(raw)
+    """Return a copy of ``raw`` with each dotted path replaced. Paths must exist in the file or
+    in the schema (a field left to its default; a typo is an error with a suggestion, never a
+    silently added key). A deep copy, so that a value shared by a YAML alias (``swing: *swing``)
+    stays shared; the ``uncertainty`` section, when no path enters it, is shared with ``raw``
+    instead (it is most of the copying, and neither side changes it)."""
+    memo: dict = {}
+    section = raw.get("uncertainty") if isinstance(raw, dict) else None
+    if isinstance(section, dict) and all(str(p).split(".", 1)[0] != "uncertainty" for p in overrides):
+        memo[id(section)] = section
+    data = copy.deepcopy(raw, memo)
     problems = []
     for path, value in overrides.items():
         parts = str(path).split(".")
@@ -222,8 +229,10 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any]) -> dict:
                     break
                 key: Any = int(part)
             elif isinstance(node, dict):
+                if part not in node and _node_at(parts[: depth + 1])[1] is not None:
+                    node[part] = {} if not last else value  # a schema field the file leaves to its default
                 if part not in node:
-                    hint = did_you_mean(part, node, path=parts[:depth])
+                    hint = did_you_mean(part, [*node, *_keys_of(parts[:depth])], path=parts[:depth])
                     problems.append(f"override {path!r}: no key {where!r}{hint}")
                     break
                 key = part
