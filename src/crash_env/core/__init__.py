@@ -1,4 +1,4 @@
-"""Numba kernels (``@njit(cache=True)``). Importing this package first settles where their
+"""Numba kernels (compiled by :func:`crash_env.core._jit.jit`). Importing this package first settles where their
 compiled cache goes, so that a read-only install still works:
 
 1. ``NUMBA_CACHE_DIR``, when set, is used as is (Numba's own rule);

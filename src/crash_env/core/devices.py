@@ -1,6 +1,6 @@
 """Crash-energy device force laws with memory (docs/model.md sections 5-7, paper Eq. 10, 16-23).
 
-Every kernel is ``@njit(cache=True)``, deterministic and allocation-free, and can be called from
+Every kernel is compiled by :func:`crash_env.core._jit.jit`, deterministic and allocation-free, and can be called from
 inside another compiled time loop. Parameters are flat float64 arrays packed once per design by
 ``crash_env.model.devices`` / ``crash_env.model.car_ends`` (index constants below); memory lives
 in float64 state arrays updated in place. Sign convention: compression positive (a positive
@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import math
 
-from numba import njit, types
+from numba import types
 from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
+from ._jit import jit
 from .geometry import clip_convex, polygon_centroid, shape_coefficient_poly, translate_into
 
 
@@ -91,7 +92,7 @@ MODE_SHEAR = 0.0
 MODE_INSTABILITY = 1.0
 
 
-@njit(cache=True)
+@jit
 def coupler_derive(p):
     """Fill the derived entries CP_XTRIG, CP_XFULL, CP_XOV of a coupler's params in place."""
     fb = p[CP_KB] * p[CP_SB]
@@ -109,7 +110,7 @@ def coupler_derive(p):
     p[CP_XOV] = xov
 
 
-@njit(cache=True)
+@jit
 def _coupler_loading(p, x):
     """Loading curve f_lo (docs/model.md 6 default) before overload, 0 <= x <= x_ov: (F [N], work [J])."""
     kb = p[CP_KB]
@@ -135,7 +136,7 @@ def _coupler_loading(p, x):
     return fct + p[CP_KR] * d, w + fct * d + 0.5 * p[CP_KR] * d * d
 
 
-@njit(cache=True)
+@jit
 def _coupler_virgin(p, x):
     """Virgin curve for any x >= 0 including the instability characteristic: (F, work)."""
     xov = p[CP_XOV]
@@ -153,21 +154,21 @@ def _coupler_virgin(p, x):
     return fr, w + 0.5 * (fo + fr) * ld + fr * (d - ld)
 
 
-@njit(cache=True)
+@jit
 def _coupler_tube(p, dmax):
     """Tube stroke consumed p [m] once the virgin curve has reached dmax."""
     x = min(dmax, p[CP_XOV])
     return min(max(x - p[CP_XTRIG], 0.0), p[CP_SCT])
 
 
-@njit(cache=True)
+@jit
 def _coupler_unload_slope(p, dmax, buckled):
     if buckled > 0.5 or dmax > p[CP_XFULL]:
         return p[CP_KR]
     return p[CP_KT]
 
 
-@njit(cache=True)
+@jit
 def _coupler_below(p, dmax, fmax, tube, buckled, x):
     """Force for x <= d_max: Eq. 21, F = max(F_un(x), f_ut(x)), draft side below its zero."""
     ku = _coupler_unload_slope(p, dmax, buckled)
@@ -184,7 +185,7 @@ def _coupler_below(p, dmax, fmax, tube, buckled, x):
     return kb * (x - tube)  # draft side, symmetric linear, no failure in tension
 
 
-@njit(cache=True)
+@jit
 def coupler_trial_force(p, s, x, cap):
     """Coupler force [N] at compression x [m] for state s, without changing s.
 
@@ -202,7 +203,7 @@ def coupler_trial_force(p, s, x, cap):
     return _coupler_below(p, dmax, s[CS_FMAX], s[CS_TUBE], s[CS_BUCKLED], x)
 
 
-@njit(cache=True)
+@jit
 def coupler_commit(p, s, x):
     """Update the memory of state s for compression x [m] (d_max, F_max, p, flags only grow)."""
     if s[CS_SHEARED] > 0.5 or x <= s[CS_DMAX]:
@@ -221,7 +222,7 @@ def coupler_commit(p, s, x):
         s[CS_BUCKLED] = 1.0
 
 
-@njit(cache=True)
+@jit
 def coupler_force(p, s, x):
     """Composite-curve coupler force [N] at compression x [m]; updates state s in place.
 
@@ -236,7 +237,7 @@ def coupler_force(p, s, x):
     return coupler_trial_force(p, s, x, 0.0)
 
 
-@njit(cache=True)
+@jit
 def _coupler_below_integral(p, dmax, fmax, tube, buckled, y):
     """Integral of the below-d_max force from its zero-force point to y [J] (y in the range)."""
     ku = _coupler_unload_slope(p, dmax, buckled)
@@ -255,7 +256,7 @@ def _coupler_below_integral(p, dmax, fmax, tube, buckled, y):
     return 0.5 * rk * (xc - tube) ** 2 + 0.5 * (fc + fy) * (y - xc)
 
 
-@njit(cache=True)
+@jit
 def coupler_energy(p, s, x):
     """(absorbed [J], stored [J]) of a coupler with state s (already committed) at compression x.
 
@@ -275,7 +276,7 @@ def coupler_energy(p, s, x):
     return absorbed, _coupler_below_integral(p, dmax, fmax, tube, b, min(x, dmax))
 
 
-@njit(cache=True)
+@jit
 def series_coupler_force(pa, sa, pb, sb, total):
     """Two couplers in series (the heading couplers of the colliding trains).
 
@@ -323,7 +324,7 @@ def series_coupler_force(pa, sa, pb, sb, total):
     return coupler_trial_force(pa, sa, xa, 0.0), xa
 
 
-@njit(cache=True)
+@jit
 def coupler_axis(pa, pb, rest_length, axis):
     """Axial compression [m] of a coupler between attachment points pa, pb (3,) [m].
 
@@ -346,7 +347,7 @@ def coupler_axis(pa, pb, rest_length, axis):
     return rest_length - d
 
 
-@njit(cache=True)
+@jit
 def buckled_axis(axis, angle, out):
     """Direction of a buckled coupler's force: ``axis`` (3,) turned about the vertical by
     ``angle`` [rad] (signed: positive towards +y). out (3,) unit vector. The caller chooses the
@@ -359,7 +360,7 @@ def buckled_axis(axis, angle, out):
     out[2] = axis[2]
 
 
-@njit(cache=True)
+@jit
 def buckling_side(p, phi_a, phi_b):
     """Side (+1 towards +y, -1 towards -y) a coupler buckles to: forced by CP_BSIDE, else the
     sign of the bar's horizontal kink against the two carbodies (phi_a + phi_b [rad]), and the
@@ -372,7 +373,7 @@ def buckling_side(p, phi_a, phi_b):
     return 1.0 if m > 0.0 else -1.0
 
 
-@njit(cache=True)
+@jit
 def buckling_turn(p, side, phi_a, phi_b):
     """Signed turn [rad] of a buckled coupler's force off its bar axis: the deflection angle,
     reduced so that the force stays within the horizontal swing limit against both carbodies
@@ -381,7 +382,7 @@ def buckling_turn(p, side, phi_a, phi_b):
     return side * min(p[CP_ANG], max(room, 0.0))
 
 
-@njit(cache=True)
+@jit
 def swing_torque(kc, ks, limit, angle):
     """Pivot torque [N m] and its elastic energy [J] at a relative swing angle [rad]: centring
     k_c angle, plus the stop k_s (|angle| - limit) sgn(angle) beyond the limit."""
@@ -394,7 +395,7 @@ def swing_torque(kc, ks, limit, angle):
     return t, e
 
 
-@njit(cache=True)
+@jit
 def _pivot_friction(limit, rate, other):
     """Regularised Coulomb friction torque [N m] about one axis of a spherical pivot turning at
     ``rate`` [rad/s] about that axis and ``other`` about the other one (same sign: the pivot torque
@@ -404,7 +405,7 @@ def _pivot_friction(limit, rate, other):
     return limit * rate / math.sqrt(rate * rate + other * other + w * w)
 
 
-@njit(cache=True)
+@jit
 def carrier_load(p, sink):
     """The carrier under a coupler shank that has turned down by ``sink`` [rad] relative to its
     carbody: (vertical force N [N], torque about the pivot N d [N m], elastic energy [J]).
@@ -434,7 +435,7 @@ BO_THA, BO_THB, BO_PHA, BO_PHB = 8, 9, 10, 11  # relative angles theta_a, theta_
 BAR_NOUT = 12
 
 
-@njit(cache=True)
+@jit
 def coupler_bar(p, d, dd, slopes, rates, ang0, axial, out):
     """Pivot loads of a coupler bar from pivot A to pivot B (docs/model.md 6, coupler geometry).
 
@@ -526,7 +527,7 @@ AS_ABS = 6  # energy absorbed by the crush so far [J] (plastic work at the overl
 ANTI_CLIMBER_NSTATE = 7
 
 
-@njit(cache=True)
+@jit
 def _anti_climber_loading(p, x):
     """Eq. 22 (anti-climber), restored: (F [N], work [J]) on the virgin path."""
     dg = p[AP_DG]
@@ -546,14 +547,14 @@ def _anti_climber_loading(p, x):
     return fs + ka * d, w + fs * ds + fs * d + 0.5 * ka * d * d
 
 
-@njit(cache=True)
+@jit
 def anti_climber_overlap(p, dz):
     """Overlap fraction of the two toothed plates [-]: (H - |dz|) / H for plates of height H whose
     centres are dz apart vertically, 0 once they no longer overlap."""
     return max(0.0, 1.0 - abs(dz) / p[AP_H])
 
 
-@njit(cache=True)
+@jit
 def _anti_climber_plastic(p, x):
     """Plastic work [J] of the Eq. 22 virgin path up to x: its work less the elastic energy
     recoverable from there (unloading with k_a)."""
@@ -561,7 +562,7 @@ def _anti_climber_plastic(p, x):
     return w - 0.5 * f * f / p[AP_KA]
 
 
-@njit(cache=True)
+@jit
 def anti_climber_force(p, s, x, phi):
     """Anti-climber force [N] at face approach x [m] with plate overlap fraction phi (Eq. 22,
     the engaged share of the plates); plastic; updates s in place.
@@ -587,7 +588,7 @@ def anti_climber_force(p, s, x, phi):
     return phi * max(0.0, s[AS_FMAX] - p[AP_KA] * (s[AS_DMAX] - x))
 
 
-@njit(cache=True)
+@jit
 def anti_climber_energy(p, s, x):
     """(absorbed [J], stored [J]) of the anti-climber crush at approach x (state committed): the
     plastic work booked so far, and the elastic energy of the unloading spring at the last
@@ -598,7 +599,7 @@ def anti_climber_energy(p, s, x):
     return s[AS_ABS], s[AS_PHI] * 0.5 * f * f / ka
 
 
-@njit(cache=True)
+@jit
 def anti_climber_interlock(p, s, normal_force, dz):
     """Vertical force [N] of engaged anti-climber teeth on end B (end A gets the opposite).
 
@@ -622,7 +623,7 @@ def anti_climber_interlock(p, s, normal_force, dz):
     return fz
 
 
-@njit(cache=True)
+@jit
 def anti_climber_interlock_energy(p, s, dz):
     """Elastic energy [J] stored in engaged teeth at vertical offset dz (0 when not engaged)."""
     if s[AS_ENGAGED] < 0.5:
@@ -634,20 +635,20 @@ def anti_climber_interlock_energy(p, s, dz):
 # ---------------------------------------------------------------------------------------------
 # Stops (Eq. 23)
 # ---------------------------------------------------------------------------------------------
-@njit(cache=True)
+@jit
 def anti_climber_bottom(p):
     """Face approach [m] at which the anti-climber's stroke is used up (d_g + d_u + d_s): beyond
     it the anti-climber is a solid block on the crush zone, in series with it."""
     return p[AP_DG] + p[AP_FS] / p[AP_KA] + p[AP_DS]
 
 
-@njit(cache=True)
+@jit
 def anti_climber_in_window(p, dz):
     """True while the toothed plates overlap vertically (|offset| below the plate height)."""
     return abs(dz) < p[AP_H]
 
 
-@njit(cache=True)
+@jit
 def anti_climber_series(p, s, face_approach, end_approach, crush_max, dz):
     """The anti-climber pair in series with the cab crush zone behind it; updates s.
 
@@ -670,7 +671,7 @@ def anti_climber_series(p, s, face_approach, end_approach, crush_max, dz):
     return anti_climber_force(p, s, xac, anti_climber_overlap(p, dz)), stack, xac
 
 
-@njit(cache=True)
+@jit
 def stop_force(stiffness, compression_clearance, extension_clearance, x):
     """Eq. 23 (stop) with one clearance per side (the paper writes one, delta; a vertical stop has a
     bump stop in compression and a lifting stop in extension): 0 for -delta_e < x < delta_c, else k_b (x - delta_c)
@@ -682,7 +683,7 @@ def stop_force(stiffness, compression_clearance, extension_clearance, x):
     return 0.0
 
 
-@njit(cache=True)
+@jit
 def stop_energy(stiffness, compression_clearance, extension_clearance, x):
     """Elastic energy [J] of :func:`stop_force` at deflection x."""
     if x > compression_clearance:
@@ -702,33 +703,33 @@ FIT_MIN_VELOCITY_RATIO = 0.25  # fits made at 10 ... 40 m/s: the velocity ratio 
 FIT_MAX_VELOCITY_RATIO = 1.0
 
 
-@njit(cache=True)
+@jit
 def lambda_volume(v):
     """Eq. 16 (lambda0 of the volume ratio v)."""
     return (((((-4.668 * v + 13.523) * v - 16.5) * v + 8.829) * v - 1.016) * v + 0.828) * v + 0.002
 
 
-@njit(cache=True)
+@jit
 def eta_volume(v):
     """Eq. 16 (eta0 of the volume ratio v). Leading sign +0.439 (docs/references.md 8.5: eta0(1) =
     0.901 for a solid body; -0.439 would give 0.023). Table 1 agrees within 0.1 % either way."""
     return (((0.439 * v + 0.629) * v - 1.948) * v + 1.294) * v + 0.487
 
 
-@njit(cache=True)
+@jit
 def velocity_ratio(velocity):
     """v / 40 m/s clamped to the fitted 10 ... 40 m/s (the cubic turns negative near 0)."""
     r = velocity / FIT_REFERENCE_SPEED
     return min(max(r, FIT_MIN_VELOCITY_RATIO), FIT_MAX_VELOCITY_RATIO)
 
 
-@njit(cache=True)
+@jit
 def xi_lambda_velocity(r):
     """Eq. 17 (velocity factor of lambda)."""
     return ((0.896 * r - 2.721) * r + 2.841) * r - 0.015
 
 
-@njit(cache=True)
+@jit
 def xi_eta_velocity(r):
     """Eq. 17 (velocity factor of eta), piecewise."""
     if r < 0.375:
@@ -738,13 +739,13 @@ def xi_eta_velocity(r):
     return 1.0
 
 
-@njit(cache=True)
+@jit
 def xi_lambda_section(sr):
     """Eq. 19 (section-variation factor of lambda), sr = SV / SV_ref."""
     return (((((0.068 * sr - 0.389) * sr + 0.793) * sr - 0.801) * sr + 0.638) * sr - 0.007) * sr + 0.679
 
 
-@njit(cache=True)
+@jit
 def xi_eta_section(sr):
     """Eq. 19 (section-variation factor of eta)."""
     return 1.314 if sr == 0.0 else 1.0
@@ -789,7 +790,7 @@ EO_TAU = 6  # shape coefficient of the overlap about its centroid [m]
 CAR_END_NOUT = 7
 
 
-@njit(cache=True)
+@jit
 def _car_end_envelope(k, ppk, eta, ltr, zone, ks, x):
     """Eq. 10 (car-end contact) loading path: (P [N], work [J]) for crush x >= 0.
 
@@ -818,7 +819,7 @@ def _car_end_envelope(k, ppk, eta, ltr, zone, ks, x):
     return eta * ppk + fs, w + eta * ppk * (x - xt1 - ltr) + ws
 
 
-@njit(cache=True)
+@jit
 def car_end_contact(p, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scratch, out):
     """Car-end contact force (Eq. 10) on the overlap of two crush sections; updates s, fills out.
 
@@ -888,7 +889,7 @@ def car_end_contact(p, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scrat
         out[EO_FZ] = -g * vz
 
 
-@njit(cache=True)
+@jit
 def car_end_energy(p, s, x):
     """(absorbed [J], stored [J]) of the car-end crush at crush x, with the stiffness and peak of
     the last call (exact while the overlap does not change): stored is the elastic branch's

@@ -2,7 +2,7 @@
 
 Polygons are float64 arrays ``(capacity, 2)`` of vertices ``(y, z)`` [m] in counter-clockwise
 order; only the first ``n`` rows are used, so fixed-size scratch buffers can be reused without
-allocation. All kernels are ``@njit(cache=True)`` and may be called from another compiled loop.
+allocation. All kernels are compiled by :func:`crash_env.core._jit.jit` and may be called from another compiled loop.
 """
 
 from __future__ import annotations
@@ -10,7 +10,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from ._jit import jit
 
 __all__ = [
     "polygon_area",
@@ -21,7 +22,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True)
+@jit
 def polygon_area(v, n):
     """Signed area [m^2] of the polygon ``v[:n]`` (positive when counter-clockwise)."""
     s = 0.0
@@ -31,7 +32,7 @@ def polygon_area(v, n):
     return 0.5 * s
 
 
-@njit(cache=True)
+@jit
 def polygon_centroid(v, n):
     """Area [m^2] and centroid (cy, cz) [m] of ``v[:n]``; (0, nan, nan) when the area vanishes."""
     a2 = 0.0
@@ -48,7 +49,7 @@ def polygon_centroid(v, n):
     return 0.5 * a2, cy / (3.0 * a2), cz / (3.0 * a2)
 
 
-@njit(cache=True)
+@jit
 def shape_coefficient_poly(v, n, qy, qz):
     """Shape coefficient tau [m] of the uniformly loaded polygon ``v[:n]`` seen from (qy, qz).
 
@@ -82,7 +83,7 @@ def shape_coefficient_poly(v, n, qy, qz):
     return tau
 
 
-@njit(cache=True)
+@jit
 def translate_into(src, n, dy, dz, out):
     """Copy ``src[:n]`` shifted by (dy, dz) [m] into ``out[:n]``; returns n."""
     for i in range(n):
@@ -91,7 +92,7 @@ def translate_into(src, n, dy, dz, out):
     return n
 
 
-@njit(cache=True)
+@jit
 def clip_convex(subject, ns, clip, nc, out, tmp):
     """Intersection of two convex CCW polygons (Sutherland-Hodgman).
 

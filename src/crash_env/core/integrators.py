@@ -21,7 +21,8 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-from numba import njit
+
+from ._jit import jit
 
 __all__ = [
     "METHOD_ZHAI",
@@ -39,7 +40,7 @@ METHOD_ZHAI = 0
 METHOD_ZHAI_PC = 1
 
 
-@njit(cache=True)
+@jit
 def zhai_predict(x, v, a, a_prev, dt, psi, phi, first):
     """Advance ``x`` and ``v`` in place by one Zhai step from the accelerations ``a`` (step n)
     and ``a_prev`` (step n-1). ``first``: True on the first step (psi = phi = 0).
@@ -53,7 +54,7 @@ def zhai_predict(x, v, a, a_prev, dt, psi, phi, first):
         v[i] += ((1.0 + phi) * a[i] - phi * a_prev[i]) * dt
 
 
-@njit(cache=True, error_model="numpy")
+@jit(error_model="numpy")
 def accelerations(f, m, free, out):
     """a = M^-1 F with the diagonal mass ``m``, zero where ``free`` is 0 (held DOFs), into ``out``.
 
@@ -69,14 +70,14 @@ def accelerations(f, m, free, out):
         raise ZeroDivisionError("division by zero")
 
 
-@njit(cache=True)
+@jit
 def trapezoid_correct(v, v_old, a_old, a_new, dt):
     """Corrector of "zhai_pc": v = v_old + (a_old + a_new) dt / 2, in place on ``v``."""
     for i in range(v.shape[0]):
         v[i] = v_old[i] + 0.5 * (a_old[i] + a_new[i]) * dt
 
 
-@njit(cache=True)
+@jit
 def _test_accel(x, v, m, k, c, k3, out):
     """a = M^-1 (-K x - C v - k3 x^3) for the test system (diagonal cubic springs)."""
     n = x.shape[0]
@@ -87,7 +88,7 @@ def _test_accel(x, v, m, k, c, k3, out):
         out[i] = f / m[i]
 
 
-@njit(cache=True)
+@jit
 def integrate_test_system(m, k, c, k3, x0, v0, dt, n_steps, psi, phi, method, every):
     """Integrate ``m x'' + c x' + k x + k3 x^3 = 0`` and return (t, x, v) sampled every
     ``every`` steps. m (n,) [kg], k, c (n, n), k3 (n,) [N/m^3]. A test harness for the update

@@ -18,7 +18,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+
+from ._jit import jit
 
 from . import devices as dv
 
@@ -64,7 +65,7 @@ def dof_index(body: str, motion: str) -> int | None:
 # ---- state of one car (docs/model.md section 3, Eq. 4-6) ----------------------------------------------------
 # [vehicle (N_DOF)] [vertical track] [lateral track]; each track direction is
 # [q_left (nk), q_right (nk), sleepers (nsl)]: rail modal coordinates then sleeper displacements
-@njit(cache=True)
+@jit
 def track_offsets(nk, nsl):
     """(start of the vertical track, entries per track direction, n_state) for nk rail modes
     and nsl sleepers; the lateral track starts at vertical start + entries per direction."""
@@ -161,7 +162,7 @@ CH_MOMENTUM = 1
 assert len(CAR_CHANNELS) == CH_CAR and len(IF_CHANNELS) == CH_IF and len(ENERGY_CHANNELS) == CH_E
 
 
-@njit(cache=True)
+@jit
 def n_channels(nc, ni):
     """Columns of a history row: time, then CH_CAR per car, CH_IF per interface, CH_E energies,
     the momentum."""
@@ -286,7 +287,7 @@ class Work(NamedTuple):
     energy: np.ndarray  # (1,) 1: forces() also computes the potentials (D_EVEH, D_ETRACK, D_EHERTZ, D_ESTOP), 0: leaves them 0 (steps without a history row)
 
 
-@njit(cache=True)
+@jit
 def new_work(nc, nk, nsl, max_vertices):
     """Scratch of one thread for nc cars, nk rail modes, nsl sleepers."""
     return Work(np.zeros((N_WHEELSETS, nk)), np.zeros(N_OUT),
@@ -298,4 +299,4 @@ def new_work(nc, nk, nsl, max_vertices):
 
 
 #: what ``from crash_env.core.layout import *`` brings (core.simulation re-exports it)
-__all__ = sorted(n for n in dict(globals()) if not n.startswith("_") and n not in ("annotations", "NamedTuple", "np", "njit", "dv"))
+__all__ = sorted(n for n in dict(globals()) if not n.startswith("_") and n not in ("annotations", "NamedTuple", "np", "jit", "dv"))

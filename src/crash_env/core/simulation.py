@@ -28,10 +28,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from . import devices as dv
 from . import integrators as ig
+from ._jit import jit
 from .constants import DIVERGED_ENERGY, RUNAWAY_DISPLACEMENT, RUNAWAY_ROTATION  # noqa: F401 (public here)
 from . import wheel_rail as wr
 
@@ -41,7 +42,7 @@ from .layout import *  # noqa: F403
 from .window import window_mean
 
 
-@njit(cache=True)
+@jit
 def _shape_start(length, s):
     """(sin(theta), 2 cos(theta)) of theta = pi s / l that start :func:`_mode_shapes4`'s
     recurrence; (0, 0) off the section, which makes every shape exactly 0."""
@@ -51,7 +52,7 @@ def _shape_start(length, s):
     return math.sin(th), 2.0 * math.cos(th)
 
 
-@njit(cache=True)
+@jit
 def _mode_shapes4(amp, length, s0, s1, s2, s3, nk, out):
     """The rail mode shapes Y_k(s) = amp sin(k pi s / l), k = 1..nk, at four points s0..s3 into
     out[0..3, :nk] (0 off the section), by the Chebyshev recurrence sin((k+1) theta) =
@@ -75,7 +76,7 @@ def _mode_shapes4(amp, length, s0, s1, s2, s3, nk, out):
         a0, a1, a2, a3 = n0, n1, n2, n3
 
 
-@njit(cache=True)
+@jit
 def _point(heading, u_ref, if_r, if_p0, c, kind, e, k, x, v, pos, vel):
     """Global position and velocity of point (interface k, kind, end e) on car c's carbody
     (Packed's heading, u_ref, if_r, if_p0)."""
@@ -95,7 +96,7 @@ def _point(heading, u_ref, if_r, if_p0, c, kind, e, k, x, v, pos, vel):
     vel[2] = v[c, CB_Z] + v[c, CB_ROLL] * r1 - v[c, CB_PITCH] * r0
 
 
-@njit(cache=True)
+@jit
 def _apply(f, v, c, h, r0, r1, r2, fx, fy, fz):
     """Add a global force (fx, fy, fz) [N] acting at local point r of car c's carbody; returns
     its power on the body [W] (force times the point's velocity, same kinematics)."""
@@ -114,7 +115,7 @@ def _apply(f, v, c, h, r0, r1, r2, fx, fy, fz):
             + fz * (v[c, CB_Z] + wx * r1 - wy * r0))
 
 
-@njit(cache=True)
+@jit
 def vehicle_forces(c, K, C, veh_cols, veh_ncols, f_const, stop_G, stop_cols, stop_ncols, stop_e0, stop_par, stop_k,
                    x, v, f, diag, energy):
     """Vehicle stage of car c (docs/model.md 2 and 7): the linear suspension of Eq. 1,
@@ -170,7 +171,7 @@ def vehicle_forces(c, K, C, veh_cols, veh_ncols, f_const, stop_G, stop_cols, sto
                 f[c, j] -= stop_G[c, s, j] * fs
 
 
-@njit(cache=True)
+@jit
 def rail_at_sleepers(x, v, YsT, qall, wall):
     """Track stage, first part (docs/model.md 3, Eq. 4-5): the rail deflections and rates at the
     sleepers, w(x_i) = sum_k Y_k(x_i) q_k, of every car, direction and rail in one matrix
@@ -189,7 +190,7 @@ def rail_at_sleepers(x, v, YsT, qall, wall):
     np.dot(qall, YsT, wall)
 
 
-@njit(cache=True)
+@jit
 def track_forces(c, omega2, par, x, v, f, wall, pfall, diag, energy):
     """Track stage of car c's section (docs/model.md 3, Eq. 4-6): per direction, the rail modes'
     own stiffness -omega_k^2 q_k (modal coordinates, mass-normalised, Eq. 4-5), the two pads
@@ -241,7 +242,7 @@ def track_forces(c, omega2, par, x, v, f, wall, pfall, diag, energy):
         diag[D_ETRACK] += et
 
 
-@njit(cache=True)
+@jit
 def pads_onto_rails(f, pfall, Ys, fmall):
     """Track stage, last part (docs/model.md 3, Eq. 4-5): the pad forces enter rail mode k through
     Y_k at the sleepers, f_k -= sum_i Y_k(x_i) P_i, every car, direction and rail in one matrix
@@ -259,7 +260,7 @@ def pads_onto_rails(f, pfall, Ys, fmall):
                     f[c, o + r * nk + k] -= fmall[p0 + r, k]
 
 
-@njit(cache=True)
+@jit
 def contact_forces(ws_s, ws_table, wr_geometry, wr_grid, wr_params, tr_amp, tr_len, nsl, rigid, x, v, f, diag,
                    lift, ys, wout, energy):
     """Wheel-rail contact stage, car by car and wheelset by wheelset (docs/model.md 4, Eq. 7-9):
@@ -336,7 +337,7 @@ def contact_forces(ws_s, ws_table, wr_geometry, wr_grid, wr_params, tr_amp, tr_l
             diag[D_OOT] += wout[wr.O_OUT_OF_TABLE]
 
 
-@njit(cache=True)
+@jit
 def interface_forces(heading, u_ref, if_cars, if_kind, if_r, if_p0, if_rest, cpl_par, ac_par, ce_par, ce_poly,
                      ce_nv, x, v, ist, f, diag, ifout, pa, pb, va, vb, axis, axis2, ceo, bout, dd3, dv3, slopes,
                      srates, scratch):
@@ -517,7 +518,7 @@ def interface_forces(heading, u_ref, if_cars, if_kind, if_r, if_p0, if_rest, cpl
             ifout[k, CI_AF] = fa
 
 
-@njit(cache=True)
+@jit
 def forces(p, x, v, ist, f, diag, ifout, lift, work):
     """Generalised forces f (nc, ns) at state (x, v); updates the device memory in ist.
 
@@ -574,7 +575,7 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
                          work.scratch)
 
 
-@njit(cache=True)
+@jit
 def _device_energy(p, ist):
     """Elastic energy [J] stored in the couplers (characteristic and swing springs), the
     anti-climbers (crush and interlock) and the car ends, from their states, and what the
@@ -605,7 +606,7 @@ def _device_energy(p, ist):
     return s_c, s_a, s_e, a_a
 
 
-@njit(cache=True)
+@jit
 def _write_row(p, x, v, ist, f, ifout, lift, diag, dis, t, row):
     nc = x.shape[0]
     ni = p.if_cars.shape[0]
@@ -649,7 +650,7 @@ def _write_row(p, x, v, ist, f, ifout, lift, diag, dis, t, row):
     return dis[W_CPL] + dis[W_AC] + dis[W_END] - s_c - s_a - s_e
 
 
-@njit(cache=True, nogil=True)
+@jit(nogil=True)
 def run(p, x, v, ist, hist, acc_max, lift_max, info):
     """Integrate one collision from state (x, v) (nc, ns), in place.
 
@@ -791,7 +792,7 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
     return status
 
 
-@njit(cache=True, parallel=True)
+@jit(parallel=True)
 def run_batch(pb, xs, vs, ists, hists, acc_max, lift_max, infos):
     """:func:`run` over a batch in parallel (one thread per design). pb: a Packed whose arrays
     carry a leading batch axis (scalars become (B,) arrays); the other arguments likewise.

@@ -16,7 +16,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from ._jit import jit
 
 # the table columns (Q_*), axes (G_*), parameters (P_*) and outputs (O_*): core.layout
 from .layout import (G_DROLL, G_DY, G_DYAW, G_R0, G_ROLL0, G_Y0, G_YAW0, N_OUT, N_P, N_Q, O_CONTACT_Y_L,  # noqa: F401
@@ -28,14 +29,14 @@ from .layout import (G_DROLL, G_DY, G_DYAW, G_R0, G_ROLL0, G_Y0, G_YAW0, N_OUT, 
                      Q_DZ, Q_GAP, Q_HERTZ_G, Q_RADIUS, Q_S)
 
 
-@njit(cache=True, inline="always")
+@jit(inline=True)
 def hertz_normal_force(penetration, hertz_g):
     """Eq. 8 (Hertz): F_N = (dZ_c / G)^(3/2) [N] for the normal compression dZ_c [m] > 0,
     0 otherwise (separation); G [m/N^(2/3)]."""
     return _hertz(penetration, hertz_g)[0]
 
 
-@njit(cache=True, inline="always")
+@jit(inline=True)
 def _hertz(penetration, hertz_g):
     """(F_N, F_N^(1/3)) of :func:`hertz_normal_force`: with r = dZ_c / G, F_N = r sqrt(r) and
     F_N^(1/3) = sqrt(r) (one square root instead of two powers; equal to rounding)."""
@@ -46,14 +47,14 @@ def _hertz(penetration, hertz_g):
     return r * root, root  # Eq. 8 (Hertz)
 
 
-@njit(cache=True, inline="always")
+@jit(inline=True)
 def friction_coefficient(mu0, ratio, decay, slip_speed):
     """Polach (2005): mu(w) = mu0 ((1 - A) exp(-B w) + A) for the slip speed w [m/s];
     A = mu_inf / mu0 [-], B [s/m]."""
     return mu0 * ((1.0 - ratio) * math.exp(-decay * abs(slip_speed)) + ratio)
 
 
-@njit(cache=True, inline="always")
+@jit(inline=True)
 def _atan_over(x):
     """arctan(x) / x, finite at x = 0."""
     if abs(x) < 1e-6:
@@ -61,7 +62,7 @@ def _atan_over(x):
     return math.atan(x) / x
 
 
-@njit(cache=True, inline="always")
+@jit(inline=True)
 def polach_creep_force(load, mu, k_adhesion, k_slip, a, b, shear_modulus, c11, c22, c23, sx, sy, spin):
     """Eq. 9 (Polach 1999/2005, docs/references.md 3.2): creep forces (F_x, F_y) [N] on the wheel.
 
@@ -108,7 +109,7 @@ def polach_creep_force(load, mu, k_adhesion, k_slip, a, b, shear_modulus, c11, c
     return fx, fy
 
 
-@njit(cache=True, inline="always")
+@jit(inline=True)
 def _axis_index(value, start, step, n):
     """Cell index i and weight t of value on a regular axis of n points (clamped); flag 1 when
     clamped."""
@@ -124,7 +125,7 @@ def _axis_index(value, start, step, n):
     return i, u - i, flag
 
 
-@njit(cache=True)
+@jit
 def _cell(geometry, grid, yaw, roll, lateral):
     """Table cell and weights of a pose: (iw, jw, ir, jr, iy, jy, tw, tr, ty, clamped flag)."""
     n_yaw, n_roll, n_y = geometry.shape[2], geometry.shape[3], geometry.shape[4]
@@ -135,7 +136,7 @@ def _cell(geometry, grid, yaw, roll, lateral):
     return iw, min(iw + 1, n_yaw - 1), ir, min(ir + 1, n_roll - 1), iy, min(iy + 1, n_y - 1), tw, tr, ty, flag
 
 
-@njit(cache=True)
+@jit
 def lookup_contact(geometry, grid, side, yaw, roll, lateral, vals):
     """Trilinear interpolation of the contact table of wheel ``side`` at (yaw, roll, lateral
     shift) [rad, rad, m] of the wheelset, all relative to the rail; writes vals (2, N_Q)
@@ -149,7 +150,7 @@ def lookup_contact(geometry, grid, side, yaw, roll, lateral, vals):
     return flag
 
 
-@njit(cache=True)
+@jit
 def _interp(g, iw, jw, ir, jr, iy, jy, tw, tr, ty, q):
     """Trilinear interpolation of quantity q of one candidate's table g (same formula as
     :func:`lookup_contact`)."""
@@ -162,7 +163,7 @@ def _interp(g, iw, jw, ir, jr, iy, jy, tw, tr, ty, q):
     return v0 * (1.0 - tw) + v1 * tw
 
 
-@njit(cache=True, inline="always")
+@jit(inline=True)
 def _interp7(geometry, t, side, c, iw, jw, ir, jr, iy, jy, uw, tw, ur, tr, uy, ty, q):
     """:func:`_interp` of quantity q of candidate c of wheel ``side`` in table t, read from the
     whole stack of tables (no sub-array view, so no reference counting in the kernel), with the weights' complements
@@ -176,7 +177,7 @@ def _interp7(geometry, t, side, c, iw, jw, ir, jr, iy, jy, uw, tw, ur, tr, uy, t
     return v0 * uw + v1 * tw
 
 
-@njit(cache=True)
+@jit
 def wheelset_contact_forces(geometry, grid, params, pose, rate, rail, speed, out):
     """Contact forces of one wheelset on its two rails at one time step.
 
@@ -203,7 +204,7 @@ def wheelset_contact_forces(geometry, grid, params, pose, rate, rail, speed, out
                      speed, out, True)
 
 
-@njit(cache=True)
+@jit
 def wheelset_contact(geometry, grid, params, t, y, z, roll, yaw, dy, dz, droll, dyaw,
                      rail_y0, rail_z0, rail_dy0, rail_dz0, rail_y1, rail_z1, rail_dy1, rail_dz1, speed, out, energy):
     """:func:`wheelset_contact_forces` for the simulation's loop: table t of the stacked tables

@@ -11,12 +11,13 @@ a whole sampled series (the tests' analytic cases).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ._jit import jit
 
 __all__ = ["window_mean", "max_window_mean"]
 
 
-@njit(cache=True)
+@jit
 def window_mean(ring, n, value, win, dt):
     """Store sample ``n`` (``value``) in ``ring`` ((win + 1,)) and return the mean rate over the
     window ending there, |value - sample (n - win)| / (win dt); 0.0 while n < win (no full window yet)."""
@@ -26,7 +27,7 @@ def window_mean(ring, n, value, win, dt):
     return 0.0
 
 
-@njit(cache=True)
+@jit
 def max_window_mean(values, win, dt):
     """Largest :func:`window_mean` over the series ``values`` (n,) sampled every ``dt`` [s]
     (velocity [m/s] -> acceleration [m/s^2]); 0.0 when it is shorter than a window."""
