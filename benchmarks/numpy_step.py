@@ -22,11 +22,11 @@ Nothing here is compiled. The work is vectorised where it is:
 The 7 interfaces (couplers as bars between set-back pivots with swing torques and buckling turn,
 the heading pair in series, anti-climbers with plate window and interlock in series with the
 crush zone, car ends) are a few scalar calls per step with memory and branches, not vectorisable: they run in a Python
-loop over the interfaces and call the INTERPRETED Python versions of the core device laws
-(``crash_env.core.devices.<fn>.py_func``), including the geometry helpers they use
-(``crash_env.core.geometry.<fn>.py_func``: polygon clipping, centroid, shape coefficient). The
-clones made by :func:`_interpreted` rebind each law's global names so that a law calling another
-one calls its interpreted version too: no Numba-compiled code runs in this step.
+loop over the interfaces and call the core's device laws INTERPRETED: :func:`interpreted_core`
+loads the core's sources once more, as a package of their own, with ``CRASH_ENV_INTERPRET=1``
+(:mod:`crash_env.core._jit`: the decorator then returns the plain function), so that the device
+laws and the geometry helpers they call (polygon clipping, centroid, shape coefficient) are the
+same source run by the interpreter: no Numba-compiled code runs in this step.
 
 Run ``python benchmarks/numpy_step.py`` for the self-check (compiled ``run`` against
 :func:`run_numpy` on configs/paper.yaml: time per step of each, speed-up, largest state
@@ -36,16 +36,19 @@ difference); ``--help`` for its options.
 from __future__ import annotations
 
 import argparse
+import importlib
+import importlib.util
+import os
+import sys
 import time
-import types
 from pathlib import Path
 
 import numpy as np
-from numba.core.registry import CPUDispatcher
 
-from crash_env.core import devices as _dv_compiled
+import crash_env.core as _core
 from crash_env.core import layout as L
 from crash_env.core import simulation as S
+from crash_env.core._jit import is_compiled
 
 __all__ = ["forces_numpy", "run_numpy", "compiled_run", "interpreted_devices"]
 
@@ -57,30 +60,41 @@ _CB_X, _CB_Y, _CB_Z, _CB_ROLL, _CB_PITCH, _CB_YAW = L.CB_X, L.CB_Y, L.CB_Z, L.CB
 
 
 # ---- interpreted device laws ------------------------------------------------------------------------
-def _interpreted(module) -> types.SimpleNamespace:
-    """The module's compiled functions as plain Python functions (their ``py_func``), with every
-    global name that refers to another compiled function (in any module, e.g. the geometry
-    helpers imported by ``devices``) rebound to its interpreted clone as well."""
-    patched: dict[int, dict] = {}
+_INTERPRETED = "crash_env_interpreted_core"  #: the name the interpreted copy of the core is loaded under
 
-    def globals_of(g: dict) -> dict:
-        key = id(g)
-        if key not in patched:
-            ns = dict(g)
-            patched[key] = ns
-            for name, obj in g.items():
-                if isinstance(obj, CPUDispatcher):
-                    fn = obj.py_func
-                    ns[name] = types.FunctionType(fn.__code__, globals_of(fn.__globals__), fn.__name__,
-                                                  fn.__defaults__, fn.__closure__)
-        return patched[key]
 
-    ns = globals_of(vars(module))
-    return types.SimpleNamespace(**{k: v for k, v in ns.items() if not k.startswith("__")})
+def interpreted_core(module: str = "devices"):
+    """``crash_env.core.<module>`` of a copy of the core loaded from the same sources with
+    ``CRASH_ENV_INTERPRET=1``: every kernel in it, and in the core modules it imports, is the plain
+    Python function. Loaded once per process, as the package ``crash_env_interpreted_core``
+    (the compiled core, ``crash_env.core``, is left as it is)."""
+    name = f"{_INTERPRETED}.{module}"
+    if name in sys.modules:
+        return sys.modules[name]
+    saved = os.environ.get("CRASH_ENV_INTERPRET")
+    os.environ["CRASH_ENV_INTERPRET"] = "1"  # read by the copy's _jit when it is imported below
+    try:
+        if _INTERPRETED not in sys.modules:
+            folder = Path(_core.__file__).parent
+            spec = importlib.util.spec_from_file_location(_INTERPRETED, folder / "__init__.py",
+                                                          submodule_search_locations=[str(folder)])
+            package = importlib.util.module_from_spec(spec)
+            sys.modules[_INTERPRETED] = package
+            spec.loader.exec_module(package)
+        loaded = importlib.import_module(name)
+    finally:
+        if saved is None:
+            del os.environ["CRASH_ENV_INTERPRET"]
+        else:
+            os.environ["CRASH_ENV_INTERPRET"] = saved
+    assert sys.modules[f"{_INTERPRETED}._jit"].INTERPRET, "the copy of the core was compiled"
+    return loaded
 
 
 #: crash_env.core.devices with every law (and the geometry it calls) interpreted
-interpreted_devices = _interpreted(_dv_compiled)
+interpreted_devices = interpreted_core("devices")
+# the laws and the geometry helpers imported into devices: none compiled
+assert not any(is_compiled(obj) for obj in vars(interpreted_devices).values()), "a compiled law in the reference"
 dv = interpreted_devices
 
 
