@@ -76,7 +76,17 @@ def _mode_shapes4(amp, length, s0, s1, s2, s3, nk, out):
         a0, a1, a2, a3 = n0, n1, n2, n3
 
 
-@jit
+@jit(inline=True)
+def _copy2(src, dst):
+    """dst[:] = src for 2-D arrays of one shape, element by element: an array assignment would
+    compile Numba's shape check with its formatted error message (about a tenth of the cold
+    compile of :func:`run`)."""
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            dst[i, j] = src[i, j]
+
+
+@jit(inline=True)
 def _point(heading, u_ref, if_r, if_p0, c, kind, e, k, x, v, pos, vel):
     """Global position and velocity of point (interface k, kind, end e) on car c's carbody
     (Packed's heading, u_ref, if_r, if_p0)."""
@@ -115,7 +125,7 @@ def _apply(f, v, c, h, r0, r1, r2, fx, fy, fz):
             + fz * (v[c, CB_Z] + wx * r1 - wy * r0))
 
 
-@jit
+@jit(inline=True)
 def vehicle_forces(c, K, C, veh_cols, veh_ncols, f_const, stop_G, stop_cols, stop_ncols, stop_e0, stop_par, stop_k,
                    x, v, f, diag, energy):
     """Vehicle stage of car c (docs/model.md 2 and 7): the linear suspension of Eq. 1,
@@ -171,7 +181,7 @@ def vehicle_forces(c, K, C, veh_cols, veh_ncols, f_const, stop_G, stop_cols, sto
                 f[c, j] -= stop_G[c, s, j] * fs
 
 
-@jit
+@jit(inline=True)
 def rail_at_sleepers(x, v, YsT, qall, wall):
     """Track stage, first part (docs/model.md 3, Eq. 4-5): the rail deflections and rates at the
     sleepers, w(x_i) = sum_k Y_k(x_i) q_k, of every car, direction and rail in one matrix
@@ -190,7 +200,7 @@ def rail_at_sleepers(x, v, YsT, qall, wall):
     np.dot(qall, YsT, wall)
 
 
-@jit
+@jit(inline=True)
 def track_forces(c, omega2, par, x, v, f, wall, pfall, diag, energy):
     """Track stage of car c's section (docs/model.md 3, Eq. 4-6): per direction, the rail modes'
     own stiffness -omega_k^2 q_k (modal coordinates, mass-normalised, Eq. 4-5), the two pads
@@ -242,7 +252,7 @@ def track_forces(c, omega2, par, x, v, f, wall, pfall, diag, energy):
         diag[D_ETRACK] += et
 
 
-@jit
+@jit(inline=True)
 def pads_onto_rails(f, pfall, Ys, fmall):
     """Track stage, last part (docs/model.md 3, Eq. 4-5): the pad forces enter rail mode k through
     Y_k at the sleepers, f_k -= sum_i Y_k(x_i) P_i, every car, direction and rail in one matrix
@@ -260,7 +270,7 @@ def pads_onto_rails(f, pfall, Ys, fmall):
                     f[c, o + r * nk + k] -= fmall[p0 + r, k]
 
 
-@jit
+@jit(inline=True)
 def contact_forces(ws_s, ws_table, wr_geometry, wr_grid, wr_params, tr_amp, tr_len, nsl, rigid, x, v, f, diag,
                    lift, ys, wout, energy):
     """Wheel-rail contact stage, car by car and wheelset by wheelset (docs/model.md 4, Eq. 7-9):
@@ -541,6 +551,11 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
     compiler finds it unneeded, which it does only in a callee that makes no array views of its
     own. The vehicle and track stages make none and run per car; the contact stage makes views
     (the contact tables of each wheelset), so it takes all cars in one call, and so do the others.
+
+    Every stage but :func:`interface_forces` is inlined here (``jit(inline=True)``): compiled once,
+    as part of this kernel, not as a kernel of its own linked in and optimised again (the cold
+    compile). :func:`interface_forces` stays a call: a call with more than 30 arguments is
+    compiled by Python to an argument tuple, which Numba cannot inline.
     """
     nc = x.shape[0]
     nsl = p.tr_Ys.shape[0]
@@ -575,7 +590,7 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
                          work.scratch)
 
 
-@jit
+@jit(inline=True)
 def _device_energy(p, ist):
     """Elastic energy [J] stored in the couplers (characteristic and swing springs), the
     anti-climbers (crush and interlock) and the car ends, from their states, and what the
@@ -606,7 +621,7 @@ def _device_energy(p, ist):
     return s_c, s_a, s_e, a_a
 
 
-@jit
+@jit(inline=True)
 def _write_row(p, x, v, ist, f, ifout, lift, diag, dis, t, row):
     nc = x.shape[0]
     ni = p.if_cars.shape[0]
@@ -709,7 +724,8 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
         # ---- one step of Zhai's method (core.integrators, docs/model.md section 9) -----------------------
         for c in range(nc):
             if pc:
-                v_old[c] = v[c]  # the corrector's v_n (only zhai_pc reads it)
+                for i in range(ns):  # the corrector's v_n (only zhai_pc reads it)
+                    v_old[c, i] = v[c, i]
             ig.zhai_predict(x[c], v[c], a[c], a_prev[c], dt, psi, phi, n == 0)
         # the potentials only where a history row is due (a failure row redoes the evaluation below)
         row_due = (n + 1) % every == 0 or n + 1 == n_steps
@@ -719,7 +735,7 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
             for c in range(nc):
                 ig.accelerations(f[c], p.mass[c], p.free[c], a_new[c])
                 ig.trapezoid_correct(v[c], v_old[c], a[c], a_new[c], dt)
-        ist_last[:] = ist
+        _copy2(ist, ist_last)
         forces(p, x, v, ist, f, diag, ifout, lift, work)
         total = 0.0
         kin2 = 0.0
@@ -766,7 +782,7 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
             if not row_due:
                 # the same evaluation again from the same device memory, now with its potentials:
                 # every other output comes out the same, bit for bit
-                ist[:] = ist_last
+                _copy2(ist_last, ist)
                 work.energy[0] = 1.0
                 forces(p, x, v, ist, f, diag, ifout, lift, work)
             if rows < hist.shape[0]:

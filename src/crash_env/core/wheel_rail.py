@@ -177,7 +177,6 @@ def _interp7(geometry, t, side, c, iw, jw, ir, jr, iy, jy, uw, tw, ur, tr, uy, t
     return v0 * uw + v1 * tw
 
 
-@jit
 def wheelset_contact_forces(geometry, grid, params, pose, rate, rail, speed, out):
     """Contact forces of one wheelset on its two rails at one time step.
 
@@ -197,11 +196,16 @@ def wheelset_contact_forces(geometry, grid, params, pose, rate, rail, speed, out
         (track frame y, normal-force weighted), normal forces, wheel lift (vertical clearance,
         0 in contact), creep power (>= 0 for spin-free creep), flange normal forces, Hertz
         energy, out-of-table count.
+
+    A Python function, called from Python: it hands :func:`wheelset_contact` the argument types
+    the simulation's loop does (a stack of one table, an int table index, floats, a bool), so
+    that both run the one compiled specialisation.
     """
-    wheelset_contact(np.expand_dims(geometry, 0), np.expand_dims(grid, 0), np.expand_dims(params, 0), 0,
-                     pose[0], pose[1], pose[2], pose[3], rate[0], rate[1], rate[2], rate[3],
-                     rail[0, 0], rail[0, 1], rail[0, 2], rail[0, 3], rail[1, 0], rail[1, 1], rail[1, 2], rail[1, 3],
-                     speed, out, True)
+    wheelset_contact(geometry[np.newaxis], grid[np.newaxis], params[np.newaxis], 0,
+                     *(float(q) for q in (pose[0], pose[1], pose[2], pose[3], rate[0], rate[1], rate[2], rate[3],
+                                          rail[0, 0], rail[0, 1], rail[0, 2], rail[0, 3],
+                                          rail[1, 0], rail[1, 1], rail[1, 2], rail[1, 3], speed)),
+                     out, True)
 
 
 @jit

@@ -17,7 +17,7 @@ from ._jit import jit
 __all__ = ["window_mean", "max_window_mean"]
 
 
-@jit
+@jit(inline=True)
 def window_mean(ring, n, value, win, dt):
     """Store sample ``n`` (``value``) in ``ring`` ((win + 1,)) and return the mean rate over the
     window ending there, |value - sample (n - win)| / (win dt); 0.0 while n < win (no full window yet)."""
