@@ -365,6 +365,12 @@ def interface_forces(heading, u_ref, if_cars, if_kind, if_r, if_p0, if_rest, cpl
     powers into the devices (diag[D_PCPL], diag[D_PAC], diag[D_PEND]) and the end friction's
     (diag[D_PFRIC]). The arrays are Packed's and the state's of those names; pa ... scratch: scratch
     (:class:`Work`).
+
+    One function, by measurement: as three inlined helpers (coupler, anti-climbers, car ends)
+    taking Packed and Work, inlined into :func:`forces` (31 arguments cannot be), it compiled about
+    9 s less on an empty cache, but a step took 72 instead of 69 us at the paper's fidelity and 38
+    instead of 32 us at ``fast`` (configs/paper.yaml: the compiled loop's CPU time per step, the
+    median over three alternated runs of the best of 5, on the 2-core machine).
     """
     for k in range(if_cars.shape[0]):
         a = if_cars[k, 0]
