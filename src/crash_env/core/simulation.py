@@ -347,10 +347,8 @@ def contact_forces(ws_s, ws_table, wr_geometry, wr_grid, wr_params, tr_amp, tr_l
             diag[D_OOT] += wout[wr.O_OUT_OF_TABLE]
 
 
-@jit
-def interface_forces(heading, u_ref, if_cars, if_kind, if_r, if_p0, if_rest, cpl_par, ac_par, ce_par, ce_poly,
-                     ce_nv, x, v, ist, f, diag, ifout, pa, pb, va, vb, axis, axis2, ceo, bout, dd3, dv3, slopes,
-                     srates, scratch):
+@jit(inline=True)
+def interface_forces(p, x, v, ist, f, diag, ifout, work):
     """Interface stage (docs/model.md 5-7): at every interface k, between its cars a and b,
 
     - the coupler(s) of Eq. 21 (characteristic with memory; the heading pair in series, compression
@@ -363,15 +361,20 @@ def interface_forces(heading, u_ref, if_cars, if_kind, if_r, if_p0, if_rest, cpl
 
     Adds to f of both cars; updates the device memory ist[k]; writes ifout[k] (CI_*); adds the
     powers into the devices (diag[D_PCPL], diag[D_PAC], diag[D_PEND]) and the end friction's
-    (diag[D_PFRIC]). The arrays are Packed's and the state's of those names; pa ... scratch: scratch
-    (:class:`Work`).
+    (diag[D_PFRIC]). p: Packed, work: scratch (:class:`Work`); their arrays are read into locals
+    once, before the loop over the interfaces. Inlined into :func:`forces`.
 
-    One function, by measurement: as three inlined helpers (coupler, anti-climbers, car ends)
-    taking Packed and Work, inlined into :func:`forces` (31 arguments cannot be), it compiled about
-    9 s less on an empty cache, but a step took 72 instead of 69 us at the paper's fidelity and 38
-    instead of 32 us at ``fast`` (configs/paper.yaml: the compiled loop's CPU time per step, the
-    median over three alternated runs of the best of 5, on the 2-core machine).
+    One function, by measurement (configs/paper.yaml; the compiled loop's CPU time per step, the
+    median over alternated runs of the best of 5, on the 2-core machine): inlined like this, a step
+    takes 62 us at the paper's fidelity and 30 us at ``fast``; as a call taking its 31 arrays, 65
+    and 31 us; split into three inlined helpers (coupler, anti-climbers, car ends) that read Packed
+    and Work themselves, 4 % and 20 % longer than the call (72 against 69 us, 38 against 32 us,
+    side by side).
     """
+    heading, u_ref, if_cars, if_kind, if_r, if_p0 = p.heading, p.u_ref, p.if_cars, p.if_kind, p.if_r, p.if_p0
+    if_rest, cpl_par, ac_par, ce_par, ce_poly, ce_nv = p.if_rest, p.cpl_par, p.ac_par, p.ce_par, p.ce_poly, p.ce_nv
+    pa, pb, va, vb, axis, axis2, ceo = work.pa, work.pb, work.va, work.vb, work.axis, work.axis2, work.ceo
+    bout, dd3, dv3, slopes, srates, scratch = work.bout, work.dd3, work.dv3, work.slopes, work.srates, work.scratch
     for k in range(if_cars.shape[0]):
         a = if_cars[k, 0]
         b = if_cars[k, 1]
@@ -558,10 +561,10 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
     own. The vehicle and track stages make none and run per car; the contact stage makes views
     (the contact tables of each wheelset), so it takes all cars in one call, and so do the others.
 
-    Every stage but :func:`interface_forces` is inlined here (``jit(inline=True)``): compiled once,
-    as part of this kernel, not as a kernel of its own linked in and optimised again (the cold
-    compile). :func:`interface_forces` stays a call: a call with more than 30 arguments is
-    compiled by Python to an argument tuple, which Numba cannot inline.
+    The stages are inlined here (``jit(inline=True)``): compiled once, as part of this kernel, not
+    as kernels of their own, linked in and optimised again (the cold compile). The interface stage
+    takes Packed and Work: Python passes more than 30 arguments as a tuple, which Numba does not
+    inline.
     """
     nc = x.shape[0]
     nsl = p.tr_Ys.shape[0]
@@ -590,10 +593,7 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
     if do_track:
         pads_onto_rails(f, work.pfall, p.tr_Ys, work.fmall)
     if do_interfaces:
-        interface_forces(p.heading, p.u_ref, p.if_cars, p.if_kind, p.if_r, p.if_p0, p.if_rest, p.cpl_par, p.ac_par,
-                         p.ce_par, p.ce_poly, p.ce_nv, x, v, ist, f, diag, ifout, work.pa, work.pb, work.va, work.vb,
-                         work.axis, work.axis2, work.ceo, work.bout, work.dd3, work.dv3, work.slopes, work.srates,
-                         work.scratch)
+        interface_forces(p, x, v, ist, f, diag, ifout, work)
 
 
 @jit(inline=True)
