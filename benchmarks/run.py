@@ -264,22 +264,37 @@ def bench_scaling(cars_list, reps: int) -> dict:
 
 
 _STARTUP = (
-    "import time; t0 = time.perf_counter(); import crash_env; "
-    "r = crash_env.simulate(r'{cfg}'); print(time.perf_counter() - t0, r.status)"
+    "import time; t0 = time.perf_counter(); import crash_env; t1 = time.perf_counter(); "
+    "r = crash_env.simulate(r'{cfg}'); t2 = time.perf_counter(); crash_env.simulate(r'{cfg}'); "
+    "t3 = time.perf_counter(); import sys; from crash_env.core._jit import is_compiled; "
+    "n = sum(len(o.signatures) for m in list(sys.modules.values()) if m.__name__.startswith('crash_env.core') "
+    "for o in vars(m).values() if is_compiled(o) and o.py_func.__module__ == m.__name__); "
+    "print(t2 - t0, r.status, t1 - t0, t2 - t1, t3 - t2, n)"
 )
 
 
+def start_up(cfg, cache: str) -> dict:
+    """One fresh process that imports crash_env and simulates ``cfg`` twice, with Numba's cache in
+    ``cache``: the wall of the process (``s``), the in-process time to the end of the first
+    simulate, the import, the first simulate, ``compile_s`` (the first simulate less the second:
+    compiling the kernels on an empty cache, loading them from a warm one) [s], and the number of
+    specialisations of the core's kernels compiled or loaded in the process."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-c", _STARTUP.format(cfg=cfg)], env=env, capture_output=True,
+                       text=True, check=True)
+    wall = time.perf_counter() - t0
+    first, _status, imp, sim1, sim2, n = r.stdout.split()
+    return {"s": wall, "in_process_s": float(first), "import_s": float(imp), "first_simulate_s": float(sim1),
+            "compile_s": float(sim1) - float(sim2), "specialisations": int(n)}
+
+
 def bench_startup() -> dict:
+    """:func:`start_up` of configs/small.yaml on an empty Numba cache (``cold_cache``: the first
+    run on a fresh install) and then on the cache it filled (``warm_cache``)."""
     cfg = ROOT / "configs" / "small.yaml"
-    out = {}
     with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        for label in ("cold_cache", "warm_cache"):
-            t0 = time.perf_counter()
-            r = subprocess.run([sys.executable, "-c", _STARTUP.format(cfg=cfg)], env=env, capture_output=True,
-                               text=True, check=True)
-            out[label] = {"s": time.perf_counter() - t0, "in_process_s": float(r.stdout.split()[0])}
-    return out
+        return {label: start_up(cfg, cache) for label in ("cold_cache", "warm_cache")}
 
 
 def bench_fidelity(per_space: int = 22) -> dict:
@@ -447,6 +462,9 @@ def report(r: dict) -> str:
     L.append(f"{'  max / min':<52}{_fmt(s['max_over_min']):>14}{'<= 1.2':>12}")
     st = r["startup"]
     L.append(f"{'start-up, empty Numba cache [s]':<52}{_fmt(st['cold_cache']['s']):>14}{'<= 60':>12}")
+    if "compile_s" in st["cold_cache"]:
+        L.append(f"{'  of which compiling the kernels [s]':<52}{_fmt(st['cold_cache']['compile_s']):>14}{'':>12}"
+                 f"   ({st['cold_cache']['specialisations']} specialisations)")
     L.append(f"{'start-up, warm cache [s]':<52}{_fmt(st['warm_cache']['s']):>14}{'<= 3':>12}")
     for fid in ("paper", "fast"):
         x = r["paper"][fid]
