@@ -28,10 +28,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from . import devices as dv
 from . import integrators as ig
+from ._jit import jit
 from .constants import DIVERGED_ENERGY, RUNAWAY_DISPLACEMENT, RUNAWAY_ROTATION  # noqa: F401 (public here)
 from . import wheel_rail as wr
 
@@ -41,7 +42,7 @@ from .layout import *  # noqa: F403
 from .window import window_mean
 
 
-@njit(cache=True)
+@jit
 def _shape_start(length, s):
     """(sin(theta), 2 cos(theta)) of theta = pi s / l that start :func:`_mode_shapes4`'s
     recurrence; (0, 0) off the section, which makes every shape exactly 0."""
@@ -51,7 +52,7 @@ def _shape_start(length, s):
     return math.sin(th), 2.0 * math.cos(th)
 
 
-@njit(cache=True)
+@jit
 def _mode_shapes4(amp, length, s0, s1, s2, s3, nk, out):
     """The rail mode shapes Y_k(s) = amp sin(k pi s / l), k = 1..nk, at four points s0..s3 into
     out[0..3, :nk] (0 off the section), by the Chebyshev recurrence sin((k+1) theta) =
@@ -75,7 +76,17 @@ def _mode_shapes4(amp, length, s0, s1, s2, s3, nk, out):
         a0, a1, a2, a3 = n0, n1, n2, n3
 
 
-@njit(cache=True)
+@jit(inline=True)
+def _copy2(src, dst):
+    """dst[:] = src for 2-D arrays of one shape, element by element: an array assignment would
+    compile Numba's shape check with its formatted error message (about a tenth of the cold
+    compile of :func:`run`)."""
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            dst[i, j] = src[i, j]
+
+
+@jit(inline=True)
 def _point(heading, u_ref, if_r, if_p0, c, kind, e, k, x, v, pos, vel):
     """Global position and velocity of point (interface k, kind, end e) on car c's carbody
     (Packed's heading, u_ref, if_r, if_p0)."""
@@ -95,7 +106,7 @@ def _point(heading, u_ref, if_r, if_p0, c, kind, e, k, x, v, pos, vel):
     vel[2] = v[c, CB_Z] + v[c, CB_ROLL] * r1 - v[c, CB_PITCH] * r0
 
 
-@njit(cache=True)
+@jit
 def _apply(f, v, c, h, r0, r1, r2, fx, fy, fz):
     """Add a global force (fx, fy, fz) [N] acting at local point r of car c's carbody; returns
     its power on the body [W] (force times the point's velocity, same kinematics)."""
@@ -114,7 +125,7 @@ def _apply(f, v, c, h, r0, r1, r2, fx, fy, fz):
             + fz * (v[c, CB_Z] + wx * r1 - wy * r0))
 
 
-@njit(cache=True)
+@jit(inline=True)
 def vehicle_forces(c, K, C, veh_cols, veh_ncols, f_const, stop_G, stop_cols, stop_ncols, stop_e0, stop_par, stop_k,
                    x, v, f, diag, energy):
     """Vehicle stage of car c (docs/model.md 2 and 7): the linear suspension of Eq. 1,
@@ -170,7 +181,7 @@ def vehicle_forces(c, K, C, veh_cols, veh_ncols, f_const, stop_G, stop_cols, sto
                 f[c, j] -= stop_G[c, s, j] * fs
 
 
-@njit(cache=True)
+@jit(inline=True)
 def rail_at_sleepers(x, v, YsT, qall, wall):
     """Track stage, first part (docs/model.md 3, Eq. 4-5): the rail deflections and rates at the
     sleepers, w(x_i) = sum_k Y_k(x_i) q_k, of every car, direction and rail in one matrix
@@ -189,7 +200,7 @@ def rail_at_sleepers(x, v, YsT, qall, wall):
     np.dot(qall, YsT, wall)
 
 
-@njit(cache=True)
+@jit(inline=True)
 def track_forces(c, omega2, par, x, v, f, wall, pfall, diag, energy):
     """Track stage of car c's section (docs/model.md 3, Eq. 4-6): per direction, the rail modes'
     own stiffness -omega_k^2 q_k (modal coordinates, mass-normalised, Eq. 4-5), the two pads
@@ -241,7 +252,7 @@ def track_forces(c, omega2, par, x, v, f, wall, pfall, diag, energy):
         diag[D_ETRACK] += et
 
 
-@njit(cache=True)
+@jit(inline=True)
 def pads_onto_rails(f, pfall, Ys, fmall):
     """Track stage, last part (docs/model.md 3, Eq. 4-5): the pad forces enter rail mode k through
     Y_k at the sleepers, f_k -= sum_i Y_k(x_i) P_i, every car, direction and rail in one matrix
@@ -259,7 +270,7 @@ def pads_onto_rails(f, pfall, Ys, fmall):
                     f[c, o + r * nk + k] -= fmall[p0 + r, k]
 
 
-@njit(cache=True)
+@jit(inline=True)
 def contact_forces(ws_s, ws_table, wr_geometry, wr_grid, wr_params, tr_amp, tr_len, nsl, rigid, x, v, f, diag,
                    lift, ys, wout, energy):
     """Wheel-rail contact stage, car by car and wheelset by wheelset (docs/model.md 4, Eq. 7-9):
@@ -336,10 +347,8 @@ def contact_forces(ws_s, ws_table, wr_geometry, wr_grid, wr_params, tr_amp, tr_l
             diag[D_OOT] += wout[wr.O_OUT_OF_TABLE]
 
 
-@njit(cache=True)
-def interface_forces(heading, u_ref, if_cars, if_kind, if_r, if_p0, if_rest, cpl_par, ac_par, ce_par, ce_poly,
-                     ce_nv, x, v, ist, f, diag, ifout, pa, pb, va, vb, axis, axis2, ceo, bout, dd3, dv3, slopes,
-                     srates, scratch):
+@jit(inline=True)
+def interface_forces(p, x, v, ist, f, diag, ifout, work):
     """Interface stage (docs/model.md 5-7): at every interface k, between its cars a and b,
 
     - the coupler(s) of Eq. 21 (characteristic with memory; the heading pair in series, compression
@@ -352,9 +361,20 @@ def interface_forces(heading, u_ref, if_cars, if_kind, if_r, if_p0, if_rest, cpl
 
     Adds to f of both cars; updates the device memory ist[k]; writes ifout[k] (CI_*); adds the
     powers into the devices (diag[D_PCPL], diag[D_PAC], diag[D_PEND]) and the end friction's
-    (diag[D_PFRIC]). The arrays are Packed's and the state's of those names; pa ... scratch: scratch
-    (:class:`Work`).
+    (diag[D_PFRIC]). p: Packed, work: scratch (:class:`Work`); their arrays are read into locals
+    once, before the loop over the interfaces. Inlined into :func:`forces`.
+
+    One function, by measurement (configs/paper.yaml; the compiled loop's CPU time per step, the
+    median over alternated runs of the best of 5, on the 2-core machine): inlined like this, a step
+    takes 62 us at the paper's fidelity and 30 us at ``fast``; as a call taking its 31 arrays, 65
+    and 31 us; split into three inlined helpers (coupler, anti-climbers, car ends) that read Packed
+    and Work themselves, 4 % and 20 % longer than the call (72 against 69 us, 38 against 32 us,
+    side by side).
     """
+    heading, u_ref, if_cars, if_kind, if_r, if_p0 = p.heading, p.u_ref, p.if_cars, p.if_kind, p.if_r, p.if_p0
+    if_rest, cpl_par, ac_par, ce_par, ce_poly, ce_nv = p.if_rest, p.cpl_par, p.ac_par, p.ce_par, p.ce_poly, p.ce_nv
+    pa, pb, va, vb, axis, axis2, ceo = work.pa, work.pb, work.va, work.vb, work.axis, work.axis2, work.ceo
+    bout, dd3, dv3, slopes, srates, scratch = work.bout, work.dd3, work.dv3, work.slopes, work.srates, work.scratch
     for k in range(if_cars.shape[0]):
         a = if_cars[k, 0]
         b = if_cars[k, 1]
@@ -517,7 +537,7 @@ def interface_forces(heading, u_ref, if_cars, if_kind, if_r, if_p0, if_rest, cpl
             ifout[k, CI_AF] = fa
 
 
-@njit(cache=True)
+@jit
 def forces(p, x, v, ist, f, diag, ifout, lift, work):
     """Generalised forces f (nc, ns) at state (x, v); updates the device memory in ist.
 
@@ -540,6 +560,11 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
     compiler finds it unneeded, which it does only in a callee that makes no array views of its
     own. The vehicle and track stages make none and run per car; the contact stage makes views
     (the contact tables of each wheelset), so it takes all cars in one call, and so do the others.
+
+    The stages are inlined here (``jit(inline=True)``): compiled once, as part of this kernel, not
+    as kernels of their own, linked in and optimised again (the cold compile). The interface stage
+    takes Packed and Work: Python passes more than 30 arguments as a tuple, which Numba does not
+    inline.
     """
     nc = x.shape[0]
     nsl = p.tr_Ys.shape[0]
@@ -568,13 +593,10 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
     if do_track:
         pads_onto_rails(f, work.pfall, p.tr_Ys, work.fmall)
     if do_interfaces:
-        interface_forces(p.heading, p.u_ref, p.if_cars, p.if_kind, p.if_r, p.if_p0, p.if_rest, p.cpl_par, p.ac_par,
-                         p.ce_par, p.ce_poly, p.ce_nv, x, v, ist, f, diag, ifout, work.pa, work.pb, work.va, work.vb,
-                         work.axis, work.axis2, work.ceo, work.bout, work.dd3, work.dv3, work.slopes, work.srates,
-                         work.scratch)
+        interface_forces(p, x, v, ist, f, diag, ifout, work)
 
 
-@njit(cache=True)
+@jit(inline=True)
 def _device_energy(p, ist):
     """Elastic energy [J] stored in the couplers (characteristic and swing springs), the
     anti-climbers (crush and interlock) and the car ends, from their states, and what the
@@ -605,7 +627,7 @@ def _device_energy(p, ist):
     return s_c, s_a, s_e, a_a
 
 
-@njit(cache=True)
+@jit(inline=True)
 def _write_row(p, x, v, ist, f, ifout, lift, diag, dis, t, row):
     nc = x.shape[0]
     ni = p.if_cars.shape[0]
@@ -649,7 +671,7 @@ def _write_row(p, x, v, ist, f, ifout, lift, diag, dis, t, row):
     return dis[W_CPL] + dis[W_AC] + dis[W_END] - s_c - s_a - s_e
 
 
-@njit(cache=True, nogil=True)
+@jit(nogil=True)
 def run(p, x, v, ist, hist, acc_max, lift_max, info):
     """Integrate one collision from state (x, v) (nc, ns), in place.
 
@@ -708,7 +730,8 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
         # ---- one step of Zhai's method (core.integrators, docs/model.md section 9) -----------------------
         for c in range(nc):
             if pc:
-                v_old[c] = v[c]  # the corrector's v_n (only zhai_pc reads it)
+                for i in range(ns):  # the corrector's v_n (only zhai_pc reads it)
+                    v_old[c, i] = v[c, i]
             ig.zhai_predict(x[c], v[c], a[c], a_prev[c], dt, psi, phi, n == 0)
         # the potentials only where a history row is due (a failure row redoes the evaluation below)
         row_due = (n + 1) % every == 0 or n + 1 == n_steps
@@ -718,7 +741,7 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
             for c in range(nc):
                 ig.accelerations(f[c], p.mass[c], p.free[c], a_new[c])
                 ig.trapezoid_correct(v[c], v_old[c], a[c], a_new[c], dt)
-        ist_last[:] = ist
+        _copy2(ist, ist_last)
         forces(p, x, v, ist, f, diag, ifout, lift, work)
         total = 0.0
         kin2 = 0.0
@@ -765,7 +788,7 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
             if not row_due:
                 # the same evaluation again from the same device memory, now with its potentials:
                 # every other output comes out the same, bit for bit
-                ist[:] = ist_last
+                _copy2(ist_last, ist)
                 work.energy[0] = 1.0
                 forces(p, x, v, ist, f, diag, ifout, lift, work)
             if rows < hist.shape[0]:
@@ -791,7 +814,7 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
     return status
 
 
-@njit(cache=True, parallel=True)
+@jit(parallel=True)
 def run_batch(pb, xs, vs, ists, hists, acc_max, lift_max, infos):
     """:func:`run` over a batch in parallel (one thread per design). pb: a Packed whose arrays
     carry a leading batch axis (scalars become (B,) arrays); the other arguments likewise.
