@@ -512,7 +512,7 @@ def compiled_run(p, x0, v0, n_steps, ist0=None):
     ist = np.zeros((ni, L.I_N)) if ist0 is None else ist0.copy()
     rows = n_steps // int(sim[L.S_OUT_EVERY]) + 2
     hist = np.zeros((rows, S.n_channels(nc, ni)))
-    info = np.zeros(4)
+    info = np.zeros(L.RI_N)
     status = S.run(q, x, v, ist, hist, np.zeros(nc), np.zeros(nc), info)
     return x, v, ist, int(status)
 

@@ -299,7 +299,7 @@ def contact_forces(ws_s, ws_table, wr_geometry, wr_grid, wr_params, tr_amp, tr_l
             if s <= 0.0 or s >= tr_len:
                 diag[D_OFFTRACK] = 1.0
             # rail displacement and rate under the wheels, both sides in one pass (each sum in
-            # mode order, as before)
+            # mode order)
             ovz = ov  # vertical rail modes, left; right at + nk
             ovy = ov + nt  # lateral
             zr0 = 0.0
@@ -677,8 +677,8 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
 
     ist (ni, I_N): device memory, zeros when new. hist (rows, n_channels): history rows, the
     first one at t = 0. acc_max (nc,): 30 ms maximum average acceleration [m/s^2]; lift_max
-    (nc,): largest wheel lift [m]. info (4,) receives [status, steps done, rows written,
-    out-of-table contact evaluations]; info[1] is kept current during the run (progress, read
+    (nc,): largest wheel lift [m]. info (RI_N,) receives the run info (RI_STATUS, RI_STEPS,
+    RI_ROWS, RI_OFF_TABLE); info[RI_STEPS] is kept current during the run (progress, read
     from another thread: the loop releases the GIL). Returns the status code.
     """
     nc = x.shape[0]
@@ -794,7 +794,7 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
             if rows < hist.shape[0]:
                 absorbed = _write_row(p, x, v, ist, f, ifout, lift, diag, dis, t, hist[rows])
                 rows += 1
-            info[1] = done
+            info[RI_STEPS] = done
             if failed:
                 break
             if early and t - mark_t >= quiet:
@@ -807,10 +807,10 @@ def run(p, x, v, ist, hist, acc_max, lift_max, info):
                 mark_t = t
                 mark_a = absorbed
                 mark_l = lmax
-    info[0] = status
-    info[1] = done
-    info[2] = rows
-    info[3] = oot
+    info[RI_STATUS] = status
+    info[RI_STEPS] = done
+    info[RI_ROWS] = rows
+    info[RI_OFF_TABLE] = oot
     return status
 
 
