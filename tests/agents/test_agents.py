@@ -1,4 +1,4 @@
-"""The agent scripts end to end on tiny budgets (reduced scenario: one cab car per trainset,
+"""The agent scripts end to end on tiny budgets (configs/tiny.yaml: one cab car per trainset,
 0.1 s), run as a user runs them, plus their refusal of bad flags before anything simulates."""
 
 from __future__ import annotations
@@ -12,11 +12,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-CAR = "[{name: A1, type: cab_car}]"
-SETS = ["--set", f"trainsets.moving.cars={CAR}", "--set", f"trainsets.standing.cars={CAR}",
-        "--set", "scenario.end_time=0.1"]
-ENV_OVERRIDES = ("env.overrides={trainsets.moving.cars: " + CAR + ", trainsets.standing.cars: " + CAR
-                 + ", scenario.end_time: 0.1}")
+SETS = ["--config", "tiny"]
 
 
 def run(script: str, *args: str, ok: bool = True, timeout: int = 300) -> subprocess.CompletedProcess:
@@ -73,7 +69,7 @@ def test_optuna_nsga2_two_objectives(tmp_path):
 def test_train_sb3_end_to_end(tmp_path, algo, extra):
     out = tmp_path / algo
     res = run("train_sb3.py", str(ROOT / "configs" / "agents" / f"{algo}.yaml"), "--timesteps", "4", "--n-envs", "2",
-              "--set", "training.eval_freq=4", "--set", "training.checkpoint_freq=4", "--set", ENV_OVERRIDES,
+              "--set", "training.eval_freq=4", "--set", "training.checkpoint_freq=4", "--set", "env.config=tiny",
               *extra, "--out", str(out))
     summary = json.loads((out / "summary.json").read_text())
     assert summary["simulations"] >= 4 and summary["policy_tcss"] is not None

@@ -78,14 +78,12 @@ def test_separation_and_effects_rules():
 
 def test_batched_random_search_is_evaluate_random_bitwise():
     """The reference's random search (designs asked first, one batch) is `agents/evaluate.py
-    --methods random` at the same seed: same designs, bitwise the same TCSS (reduced scenario:
+    --methods random` at the same seed: same designs, bitwise the same TCSS (configs/tiny.yaml:
     one cab car per trainset, 0.1 s)."""
     import crash_env
     import evaluate
 
-    cfg = crash_env.load_config(ROOT / "configs" / "paper.yaml", {
-        "trainsets.moving.cars": [{"name": "A1", "type": "cab_car"}],
-        "trainsets.standing.cars": [{"name": "A1", "type": "cab_car"}], "scenario.end_time": 0.1})
+    cfg = crash_env.load_config("tiny")
     ((designs, values),) = reference.random_search("table4", cfg, 2, [3], threads=2, failure_tcss=1000.0)
     assert values == evaluate.run_optuna("random", 2, 3, {"config": cfg, "space": "table4"})
     assert len({d["tube_force"] for d in designs}) == 2

@@ -1,6 +1,6 @@
-"""TrainCrash-v0 on real collision runs (a reduced scenario: one cab car per trainset, short end
-time): reward = -TCSS of the run, the vector env and evaluate_batch give the single env's
-rewards design for design (bitwise), the side view at largest crush."""
+"""TrainCrash-v0 on real collision runs (configs/tiny.yaml: one cab car per trainset, 0.1 s):
+reward = -TCSS of the run, the vector env and evaluate_batch give the single env's rewards design
+for design (bitwise), the side view at largest crush."""
 
 from __future__ import annotations
 
@@ -13,19 +13,16 @@ import crash_env
 from crash_env.env import TrainCrashEnv
 from crash_env.vector import TrainCrashVectorEnv
 
-PAPER = Path(__file__).resolve().parents[2] / "configs" / "paper.yaml"
-#: one cab car per trainset and 0.1 s (smaller than configs/small.yaml, to keep the suite short):
-#: the heading interface's collision, ~2.5 s per design, mostly the per-design build
-REDUCED = {"trainsets.moving.cars": [{"name": "A1", "type": "cab_car"}],
-           "trainsets.standing.cars": [{"name": "A1", "type": "cab_car"}],
-           "scenario.end_time": 0.1}
+#: configs/tiny.yaml (one cab car per trainset and 0.1 s, smaller than configs/small.yaml, to keep
+#: the suite short): the heading interface's collision
+TINY = Path(__file__).resolve().parents[2] / "configs" / "tiny.yaml"
 
 ACTIONS = np.array([[-1.0, -1.0, -0.5], [0.3, 0.6, 0.5], [1.0, 1.0, 1.0]], dtype=np.float32)
 
 
 @pytest.fixture(scope="module")
 def small_config():
-    return crash_env.load_config(PAPER, REDUCED)
+    return crash_env.load_config(TINY)
 
 
 @pytest.fixture(scope="module")

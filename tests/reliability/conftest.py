@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from reliability_helpers import PAPER, TINY
+from reliability_helpers import SHORT, TINY
 
 
 @pytest.fixture(scope="session")
 def tiny_config():
     import crash_env
 
-    return crash_env.load_config(PAPER, TINY)
+    return crash_env.load_config(TINY, SHORT)

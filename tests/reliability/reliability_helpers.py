@@ -1,5 +1,6 @@
-"""Shared pieces of the reliability tests (issue 9): a cheap scenario (one cab car per trainset,
-0.05 s: ~0.05 s a run once compiled) and a guard that fails a test if any simulation starts."""
+"""Shared pieces of the reliability tests (issue 9): a cheap scenario (configs/tiny.yaml, one cab
+car per trainset, shortened to 0.05 s: ~0.05 s a run once compiled) and a guard that fails a test
+if any simulation starts."""
 
 from __future__ import annotations
 
@@ -10,12 +11,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "configs" / "paper.yaml"
-CAR = [{"name": "A1", "type": "cab_car"}]
-#: overrides of configs/paper.yaml giving the cheap scenario
-TINY = {"trainsets.moving.cars": CAR, "trainsets.standing.cars": CAR, "scenario.end_time": 0.05}
-#: the same as --set flags (CLI and agent scripts)
-TINY_SETS = ["--set", "trainsets.moving.cars=[{name: A1, type: cab_car}]",
-             "--set", "trainsets.standing.cars=[{name: A1, type: cab_car}]", "--set", "scenario.end_time=0.05"]
+TINY = ROOT / "configs" / "tiny.yaml"
+#: overrides of configs/tiny.yaml giving the cheap scenario
+SHORT = {"scenario.end_time": 0.05}
+#: the cheap scenario as flags of the agent scripts
+TINY_SETS = ["--config", "tiny", "--set", "scenario.end_time=0.05"]
 
 
 class SimulationStarted(AssertionError):

@@ -27,7 +27,7 @@ from crash_env.config import ConfigError
 from crash_env.design import DesignError, design_space
 from crash_env.simulation import OK_STATUSES, SimulationError, _MESSAGES, prepare, simulate, simulate_batch
 
-from reliability_helpers import PAPER, TINY, no_simulation
+from reliability_helpers import PAPER, SHORT, TINY, no_simulation
 
 CHEAP = settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 COSTLY = settings(max_examples=20, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
@@ -80,7 +80,7 @@ NOT_A_NUMBER = st.one_of(
 @given(path=st.sampled_from(NUMERIC), value=NOT_A_NUMBER)
 def test_non_numbers_in_a_numeric_field_are_refused_naming_field_value_rule(path, value):
     with no_simulation(), pytest.raises(ConfigError) as err:
-        crash_env.load_config(PAPER, {**TINY, path: value})
+        crash_env.load_config(TINY, {**SHORT, path: value})
     msg = str(err.value)
     assert f"{path} = {_shown(value)}" in msg, msg
     assert "must be" in msg or "wrong type" in msg, msg
@@ -126,7 +126,7 @@ def test_extreme_config_values_are_refused_or_end_classified(path, value):
     """Finite numbers of any size: the schema or the model build refuses them (ConfigError, with
     the rule), or the run ends normally with a finite TCSS or with a failure status."""
     try:
-        cfg = crash_env.load_config(PAPER, {**TINY, path: value})
+        cfg = crash_env.load_config(TINY, {**SHORT, path: value})
         with no_simulation():
             prepare(cfg)
     except ConfigError as exc:
@@ -149,10 +149,10 @@ def test_run_size_is_checked_before_anything_is_allocated():
                               ("integration.time_step", 1e-300, "scenario.end_time"),
                               ("tcss.acceleration_window", 1e308, "tcss.acceleration_window")):
         with no_simulation(), pytest.raises(ConfigError) as err:
-            simulate(PAPER, {**TINY, key: value})
+            simulate(TINY, {**SHORT, key: value})
         assert f"{field} = " in str(err.value) and "must be at most" in str(err.value)
     with no_simulation(), pytest.raises(ConfigError, match=r"integration.output_rate = 1e\+06: the stored histories"):
-        simulate(PAPER, {**TINY, "scenario.end_time": 2000.0, "integration.output_rate": 1e6})
+        simulate(TINY, {**SHORT, "scenario.end_time": 2000.0, "integration.output_rate": 1e6})
 
 
 def test_unreadable_config_files_are_refused(tmp_path):

@@ -14,18 +14,17 @@ import pytest
 import crash_env
 from crash_env.simulation import simulate, simulate_batch
 
-from reliability_helpers import PAPER, ROOT, TINY
+from reliability_helpers import ROOT, TINY
 
 DESIGNS = [{"tube_force": 1.2e6, "tube_stroke": 1.62, "intermediate_overload": "shear"},
            {"tube_force": 2.9e6, "tube_stroke": 0.15, "anti_climber_force": 0.2e6},
            {"tube_force": 1.7e6, "anti_climber_force": 2.5e6, "intermediate_overload": "instability"}]
-BASE = {**TINY, "scenario.end_time": 0.1}
 
 CHILD = r"""
 import json, sys
 import crash_env
-designs, base = json.loads(sys.argv[1]), json.loads(sys.argv[2])
-cfg = crash_env.load_config(sys.argv[3], base)
+designs = json.loads(sys.argv[1])
+cfg = crash_env.load_config(sys.argv[2])
 single = [crash_env.evaluate_batch([d], config=cfg)[0] for d in designs]
 batch = crash_env.evaluate_batch(designs[::-1], config=cfg, threads=1)[::-1]
 print(json.dumps({"single": [r.tcss.hex() for r in single], "batch": [r.tcss.hex() for r in batch],
@@ -35,7 +34,7 @@ print(json.dumps({"single": [r.tcss.hex() for r in single], "batch": [r.tcss.hex
 
 @pytest.fixture(scope="module")
 def base():
-    return crash_env.load_config(PAPER, BASE)
+    return crash_env.load_config(TINY)  # one cab car per trainset, 0.1 s
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +66,7 @@ def test_same_input_same_bits_at_every_batch_position_and_thread_count(base, sin
 
 
 def test_same_input_same_bits_in_another_process(singles):
-    out = subprocess.run([sys.executable, "-c", CHILD, json.dumps(DESIGNS), json.dumps(BASE), str(PAPER)],
+    out = subprocess.run([sys.executable, "-c", CHILD, json.dumps(DESIGNS), str(TINY)],
                          capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
     child = json.loads(out.stdout.strip().splitlines()[-1])

@@ -19,7 +19,7 @@ from crash_env.core.layout import DOF_X, N_RIGID
 from crash_env.env import DEFAULT_FAILURE_TCSS
 from crash_env.simulation import OK_STATUSES, SimulationError, _MESSAGES, simulate, simulate_batch
 
-from reliability_helpers import PAPER, TINY, load_agent
+from reliability_helpers import SHORT, TINY, load_agent
 
 FAILURE_STATUSES = tuple(s for s in _MESSAGES if s not in OK_STATUSES)
 #: schema-valid but unphysical values that end in each failure status (found by the config fuzz
@@ -56,13 +56,13 @@ def test_failed_runs_are_statuses_and_check_raises(extra, status, monkeypatch):
     if extra is None:
         _start_at_the_section_end(monkeypatch)
         extra = {}
-    res = simulate(PAPER, {**TINY, **extra})
+    res = simulate(TINY, {**SHORT, **extra})
     assert res.status == status and not res.ok and res.tcss is None
     assert res.message == _MESSAGES[status]
     assert "TCSS: none" in res.table()
     assert res.to_dict()["tcss"] is None and res.to_dict()["ok"] is False
     with pytest.raises(SimulationError, match=f"simulation {status} at t = ") as err:
-        simulate(PAPER, {**TINY, **extra}, check=True)
+        simulate(TINY, {**SHORT, **extra}, check=True)
     assert err.value.result.status == status
 
 
@@ -71,7 +71,7 @@ def test_a_vehicle_that_cannot_rest_is_refused_before_running():
     has no solution, and the config is refused (it used to pack through a singular LU solve whose
     garbage start then ran off the track)."""
     with pytest.raises(crash_env.ConfigError, match="cannot rest on its wheelsets"):
-        simulate(PAPER, {**TINY, "suspension.primary.stiffness.z": 1e-300})
+        simulate(TINY, {**SHORT, "suspension.primary.stiffness.z": 1e-300})
 
 
 def test_an_arithmetic_error_in_the_compiled_loop_is_a_diverged_status(monkeypatch, tiny_config):

@@ -19,7 +19,7 @@ import sys
 
 import pytest
 
-from reliability_helpers import PAPER, ROOT
+from reliability_helpers import ROOT, TINY
 
 CHILD = r"""
 import json, os, sys
@@ -30,9 +30,7 @@ from crash_env.core import numba_cache_dir
 import crash_env.simulation, crash_env.env  # decorates every kernel (cache=True)
 out = {"fallback": numba_cache_dir()}
 if sys.argv[2] == "simulate":
-    car = [{"name": "A1", "type": "cab_car"}]
-    r = crash_env.simulate(sys.argv[3], {"trainsets.moving.cars": car, "trainsets.standing.cars": car,
-                                         "scenario.end_time": 0.02})
+    r = crash_env.simulate(sys.argv[3], {"scenario.end_time": 0.02})  # configs/tiny.yaml, shortened
     out.update(status=r.status, tcss=r.tcss)
 print(json.dumps(out))
 """
@@ -61,7 +59,7 @@ def _run(site, blocker, tmp, mode, **env):
     clean = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
     clean.update(HOME=str(blocker), XDG_CACHE_HOME=str(blocker / "cache"), TMPDIR=str(tmp), PYTHONPATH="",
                  PYTHONDONTWRITEBYTECODE="1", **env)
-    return subprocess.run([sys.executable, "-c", CHILD, str(site), mode, str(PAPER)], capture_output=True,
+    return subprocess.run([sys.executable, "-c", CHILD, str(site), mode, str(TINY)], capture_output=True,
                           text=True, env=clean, timeout=600, cwd=tmp)
 
 

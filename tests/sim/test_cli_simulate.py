@@ -1,4 +1,4 @@
-"""``crash-env simulate``, run in-process on a reduced scenario (one car per trainset, 0.15 s):
+"""``crash-env simulate``, run in-process on a config file (configs/tiny.yaml at 0.15 s):
 the table with its TCSS, the files it writes, JSON output, exit codes 1 and 2, nothing written
 on bad input."""
 
@@ -16,19 +16,13 @@ import pytest
 import yaml
 
 from crash_env.cli import main
-from crash_env.config.loader import yaml_load
 
 PNGS = ["accelerations.png", "couplers.png", "crush.png", "wheel_lift.png", "energy.png"]
 
 
 @pytest.fixture(scope="module")
 def small_yaml(paper_path, tmp_path_factory):
-    with open(paper_path, encoding="utf-8") as fh:
-        raw = yaml_load(fh)  # the project's loader: 1.5e6 is a float, not a string
-    for side in ("moving", "standing"):
-        raw["trainsets"][side]["cars"] = raw["trainsets"][side]["cars"][:1]
-    raw["scenario"]["end_time"] = 0.15
-    raw["name"] = "cli-small"
+    raw = {"extends": str(paper_path.parent / "tiny.yaml"), "name": "cli-small", "scenario": {"end_time": 0.15}}
     path = tmp_path_factory.mktemp("cfg") / "small.yaml"
     path.write_text(yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
     return path

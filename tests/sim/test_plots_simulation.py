@@ -12,15 +12,10 @@ pytest.importorskip("matplotlib")
 
 
 @pytest.fixture(scope="module")
-def small_result(paper_config):
+def small_result():
     from crash_env.simulation import simulate
 
-    overrides = {
-        "trainsets.moving.cars": [{"name": "A1", "type": "cab_car"}],
-        "trainsets.standing.cars": [{"name": "A1", "type": "cab_car"}],
-        "scenario.end_time": 0.15,
-    }
-    return simulate(paper_config, overrides)
+    return simulate("tiny", {"scenario.end_time": 0.15})
 
 
 def _funcs():

@@ -2,7 +2,8 @@
 equilibrium, symmetry, determinism, failure statuses and an independent SciPy solution.
 
 The paper scenario runs once per session (shared fixture, about 3 s once compiled); the other
-checks run on configs/small.yaml (one two-car unit per trainset, 0.3 s).
+checks run on configs/small.yaml (one two-car unit per trainset, 0.3 s) or configs/tiny.yaml (one
+cab car per trainset).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from crash_env.simulation import SimulationError, simulate, simulate_batch
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = ROOT / "configs" / "small.yaml"
+TINY = ROOT / "configs" / "tiny.yaml"
 
 
 @pytest.fixture(scope="session")
@@ -60,15 +62,13 @@ def test_coasting_car_carries_the_kinetic_energy_of_its_spinning_wheelsets():
     masses, I_wy = 110 kg m^2 and r0 = 0.46 m from paper.yaml), at the start and, coasting, at
     the end; the generalised momentum is (m + 4 I_wy / r0^2) v. Without the spin the energy would
     be 4.2 % lower."""
-    one = [{"name": "A1", "type": "cab_car"}]
-    ov = {"trainsets.moving.cars": one, "trainsets.standing.cars": one, "scenario.initial_gap": 5.0,
-          "scenario.end_time": 0.2}
-    cfg = crash_env.load_config(SMALL, ov)
+    ov = {"scenario.initial_gap": 5.0, "scenario.end_time": 0.2}
+    cfg = crash_env.load_config(TINY, ov)
     ws = cfg.bogie_types["trailer"].wheelset
     assert (ws.mass, ws.spin_inertia, cfg.bogie_types["trailer"].wheel_radius) == (1642.0, 110.0, 0.46)
     v = 13.333333333333334
     m_eff = 35542.0 + 2 * 2724.0 + 4 * (1642.0 + 110.0 / 0.46**2)
-    r = simulate(SMALL, ov)
+    r = simulate(TINY, ov)
     assert r.status == "end_time" and r.end_time == pytest.approx(0.2)
     h = r.history
     assert np.max(np.abs(h["heading/coupler_force"])) == 0.0  # the cars never met
@@ -346,13 +346,11 @@ def test_two_cars_through_one_coupler_match_scipy():
     independently of the kernels."""
     from scipy.integrate import solve_ivp
 
-    one = [{"name": "A1", "type": "cab_car"}]
-    ov = {"trainsets.moving.cars": one, "trainsets.standing.cars": one, "scenario.impact_speed": 4.0,
-          "scenario.end_time": 0.3, "integration.longitudinal_only": True, "integration.early_stop": False,
-          "wheel_rail.longitudinal_creep": False}
-    res = simulate(SMALL, ov)
+    ov = {"scenario.impact_speed": 4.0, "scenario.end_time": 0.3, "integration.longitudinal_only": True,
+          "integration.early_stop": False, "wheel_rail.longitudinal_creep": False}
+    res = simulate(TINY, ov)
     assert res.ok
-    cfg = crash_env.load_config(SMALL, ov)
+    cfg = crash_env.load_config(TINY, ov)
     p, info = pack(cfg)
     X = np.arange(10, 17)
     m = [p.mass[c, X] for c in (0, 1)]
