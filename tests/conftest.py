@@ -1,13 +1,94 @@
-"""Shared fixtures: the paper config is loaded once per test session."""
+"""Shared fixtures (the paper config is loaded once per test session) and the session's one
+compile of the kernels.
+
+Before the tests, the session compiles the tree's kernels (on a cold cache, about 80 s of one
+core) or loads them from Numba's cache, once: in the test process, or under pytest-xdist in a
+process the controller starts beside the workers. A worker holds each test back until that
+process is done, so the workers and the subprocesses the tests start (agent scripts, a second
+interpreter) load the cache instead of each compiling the same kernels at the same time. Tests
+marked ``own_kernels`` compile their own copy of the package (an install elsewhere); they run
+first and do not wait, so that their compiles overlap the session's."""
 
 from __future__ import annotations
 
+import inspect
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "configs" / "paper.yaml"
+#: the smallest meaningful scenario (one cab car per trainset, 0.1 s), shipped as a named config
+TINY = ROOT / "configs" / "tiny.yaml"
+
+_WARM_UP = pytest.StashKey[tuple]()
+#: environment variable naming the file that exists once the session's kernels are compiled
+READY = "CRASH_ENV_TESTS_KERNELS_READY"
+
+
+def warm_up(config_path) -> None:
+    """Compile (or load) the single run's and the batch's kernels."""
+    import crash_env
+    from crash_env.simulation import simulate, simulate_batch
+
+    cfg = crash_env.load_config(config_path, {"scenario.end_time": 0.002})
+    simulate(cfg)
+    simulate_batch([cfg, cfg], threads=2)
+
+
+#: warm_up in another interpreter; it writes the file argv[2] when done, whether or not it failed
+WARM_UP = (f"import sys\n{inspect.getsource(warm_up)}\n"
+           "try:\n    warm_up(sys.argv[1])\nfinally:\n    open(sys.argv[2], 'w').close()\n")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionstart(session):
+    config = session.config
+    if hasattr(config, "workerinput") or config.option.collectonly:
+        return  # an xdist worker waits for its controller's process (pytest_runtest_setup)
+    if not getattr(config.option, "numprocesses", None):
+        try:
+            warm_up(TINY)  # one process: here
+        except Exception:
+            pass  # the tests that simulate report it
+        return
+    folder = Path(tempfile.mkdtemp(prefix="crash-env-kernels-"))
+    ready = folder / "ready"
+    os.environ[READY] = str(ready)  # before the workers start: they inherit it
+    config.stash[_WARM_UP] = (subprocess.Popen([sys.executable, "-c", WARM_UP, str(TINY), str(ready)]), folder)
+
+
+def pytest_sessionfinish(session):
+    proc, folder = session.config.stash.get(_WARM_UP, (None, None))
+    if proc is not None:
+        proc.wait()
+        shutil.rmtree(folder, ignore_errors=True)
+        os.environ.pop(READY, None)
+
+
+def pytest_collection_modifyitems(items):
+    items.sort(key=lambda item: item.get_closest_marker("own_kernels") is None)  # stable: the rest keep their order
+
+
+_ready = False
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item):
+    global _ready
+    flag = os.environ.get(READY)
+    if _ready or not flag or item.get_closest_marker("own_kernels"):
+        return
+    deadline = time.monotonic() + 1200.0  # past it the test goes on and compiles what it needs
+    while not os.path.exists(flag) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    _ready = True
 
 
 @pytest.fixture(scope="session")

@@ -30,6 +30,7 @@ def test_listed_packages_are_every_package_of_the_sources():
 
 
 @pytest.mark.slow
+@pytest.mark.own_kernels
 def test_wheel_installed_outside_the_checkout_runs_one_step(tmp_path):
     src = tmp_path / "src-copy"
     ignore = shutil.ignore_patterns("__pycache__", "*.egg-info", "build")

@@ -21,6 +21,8 @@ import pytest
 
 from reliability_helpers import ROOT, TINY
 
+pytestmark = pytest.mark.own_kernels
+
 CHILD = r"""
 import json, os, sys
 sys.path.insert(0, sys.argv[1])
@@ -76,6 +78,7 @@ def test_readonly_install_falls_back_to_a_temporary_numba_cache(readonly_copy):
     assert _snapshot(site) == before  # nothing written into the install
 
 
+@pytest.mark.slow
 def test_readonly_install_simulates_with_numba_cache_dir(readonly_copy):
     """NUMBA_CACHE_DIR, when set, is where the compiled kernels go (a full simulation compiles
     them all: ~25 s, the one cold compile of the test run)."""
