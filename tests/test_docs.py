@@ -25,7 +25,7 @@ def test_quickstart_is_two_commands_and_ci_runs_the_test_command_verbatim():
     main, tests = _quickstart()
     assert main.startswith("python3 -m venv .venv && .venv/bin/pip install -e ")
     assert main.endswith("crash-env simulate configs/paper.yaml --out results/paper")
-    assert tests.endswith(".venv/bin/python -m pytest -q")
+    assert tests.endswith(".venv/bin/python -m pytest -q -n 2")
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
     assert tests in [ln.strip() for ln in ci]
 

@@ -100,6 +100,7 @@ def test_evaluate_equal_budgets(tmp_path):
     assert (out / "best_vs_simulations.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_bad_flags_are_refused_before_any_simulation(tmp_path):
     r = run("optuna_search.py", "--sampler", "tpee", "--n-trials", "0", "--out", str(tmp_path), ok=False)
     assert r.returncode == 2
@@ -115,6 +116,7 @@ def test_bad_flags_are_refused_before_any_simulation(tmp_path):
     assert r.returncode == 2 and "['dqn']: must be among" in r.stderr and "--budget 1: must be >= 2" in r.stderr
 
 
+@pytest.mark.slow
 def test_analysis_extras_read_a_study(tmp_path):
     """The [analysis] pieces docs/design-search.md names work on a study's storage (no simulation needed)."""
     pytest.importorskip("pandas")

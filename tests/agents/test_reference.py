@@ -89,6 +89,7 @@ def test_batched_random_search_is_evaluate_random_bitwise():
     assert len({d["tube_force"] for d in designs}) == 2
 
 
+@pytest.mark.slow
 def test_reference_flags_are_checked_before_anything_runs():
     import subprocess
 

@@ -55,6 +55,7 @@ def test_track_frequencies(modal):
     assert 20 < modal.track_vertical[0] < 200
 
 
+@pytest.mark.slow
 def test_cli_modes_prints_the_table(paper_path):
     out = subprocess.run([sys.executable, "-m", "crash_env.cli", "modes", str(paper_path)],
                          capture_output=True, text=True, check=True)

@@ -65,6 +65,7 @@ def test_same_input_same_bits_at_every_batch_position_and_thread_count(base, sin
         assert np.array_equal(r.history["moving A1/ax"], singles[1].history["moving A1/ax"])
 
 
+@pytest.mark.slow
 def test_same_input_same_bits_in_another_process(singles):
     out = subprocess.run([sys.executable, "-c", CHILD, json.dumps(DESIGNS), str(TINY)],
                          capture_output=True, text=True, cwd=ROOT, timeout=300)

@@ -104,6 +104,7 @@ def _check_exact(url: str, study_name: str, n: int, killed: int, out: Path) -> d
     return summary
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not URL and not os.environ.get("CI"),
                     reason="CRASH_ENV_TEST_POSTGRES_URL is unset: no PostgreSQL server here (.ci/run starts one)")
 def test_postgres_killed_worker_is_failed_by_heartbeat_retried_and_nothing_lost(tmp_path):
@@ -127,6 +128,7 @@ def test_postgres_killed_worker_is_failed_by_heartbeat_retried_and_nothing_lost(
     print(f"postgres run with a killed worker: {time.monotonic() - t0:.1f} s")
 
 
+@pytest.mark.slow
 def test_sqlite_default_storage_resumes_after_a_killed_run(tmp_path):
     out = tmp_path / "out"
     n = 6

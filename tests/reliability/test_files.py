@@ -68,6 +68,7 @@ def test_result_save_interrupted_leaves_old_files_whole_and_rerun_completes(resu
     assert not _leftovers(fresh)
 
 
+@pytest.mark.slow
 def test_plots_interrupted_leave_no_partial_png_and_rerun_writes_all(result, tmp_path, monkeypatch):
     from matplotlib.figure import Figure
 
@@ -100,6 +101,7 @@ def test_plots_interrupted_leave_no_partial_png_and_rerun_writes_all(result, tmp
     assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in paths) and len(paths) == 5
 
 
+@pytest.mark.slow
 def test_search_outputs_interrupted_keep_the_previous_files(tmp_path, tiny_config, monkeypatch):
     import optuna
 

@@ -91,6 +91,7 @@ def all_run(tmp_path_factory):
     return out, code
 
 
+@pytest.mark.slow
 def test_every_paper_study_runs_end_to_end_with_one_row_per_case_and_mode(all_run):
     out, code = all_run
     assert code == 0
@@ -110,6 +111,7 @@ def test_every_paper_study_runs_end_to_end_with_one_row_per_case_and_mode(all_ru
     assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]
 
 
+@pytest.mark.slow
 def test_resume_computes_nothing_new(all_run, capsys, tmp_path):
     out, _ = all_run
     capsys.readouterr()
@@ -126,6 +128,7 @@ def test_resume_computes_nothing_new(all_run, capsys, tmp_path):
     assert s["yaw"]["computed"] == 0 and read_csv(other / "yaw.csv") == read_csv(out / "yaw.csv")
 
 
+@pytest.mark.slow
 def test_parallel_workers_and_a_copied_csv(all_run, tmp_path):
     out, _ = all_run
     # two local worker processes pulling from a fresh storage: every case once, same numbers
@@ -142,6 +145,7 @@ def test_parallel_workers_and_a_copied_csv(all_run, tmp_path):
     assert s["anticlimber"]["computed"] == 0 and s["anticlimber"]["reused"] == 10
 
 
+@pytest.mark.slow
 def test_rows_computed_by_other_code_are_not_reused(all_run, tmp_path, monkeypatch):
     """A model change moves results without changing any config value: a CSV row (or storage
     trial) whose model_hash is not this code's is recomputed, not reused."""
@@ -175,6 +179,7 @@ def test_every_reference_check_of_the_report_names_a_test_of_the_suite():
             assert f"def {name}(" in (ROOT / path).read_text(encoding="utf-8"), test_id
 
 
+@pytest.mark.slow
 def test_validate_command_is_a_thin_command_over_the_tool(tmp_path, capsys):
     """crash-env validate renders the same report as the tool, from a copy of the results."""
     import shutil
@@ -211,6 +216,7 @@ def test_en15227_cases_and_identical_units(paper_config):
         study_cases("en15227", odd)
 
 
+@pytest.mark.slow
 def test_en15227_study_runs_and_is_assessed(tmp_path, capsys):
     from crash_env.studies import en15227_assessment
 
