@@ -206,12 +206,17 @@ REFERENCE_CHECKS: tuple[tuple[str, tuple[tuple[str, str, str, str], ...]], ...] 
 
 
 # ---- checks.json ---------------------------------------------------------------------------------
+#: pytest arguments of --checks beyond -q: those of the README's test command (two xdist workers)
+SUITE_ARGS = ("-n", "2")
+
+
 class _Recorder:
     def __init__(self):
         self.tests: dict[str, dict] = {}
 
     def pytest_runtest_logreport(self, report):
-        entry = self.tests.setdefault(report.nodeid, {"outcome": "passed"})
+        entry = self.tests.setdefault(report.nodeid, {"outcome": "passed", "duration_s": 0.0})
+        entry["duration_s"] += report.duration  # setup + call + teardown, as --durations lists them
         if report.when == "call" or (report.when == "setup" and report.outcome != "passed"):
             if report.outcome == "failed" or entry["outcome"] == "passed":
                 entry["outcome"] = "skipped" if report.skipped else report.outcome
@@ -220,8 +225,11 @@ class _Recorder:
 
 
 def collect_checks(root: str | Path | None = None, extra_args: Sequence[str] = ()) -> dict:
-    """Run the whole test suite (pytest, in this process) and return every test's outcome."""
+    """Run the whole test suite (pytest, in this process) and return every test's outcome and
+    duration (setup, call and teardown together; a shared fixture counts in the first test that
+    uses it) and the suite's wall time."""
     import platform
+    import time
 
     import pytest
 
@@ -230,7 +238,9 @@ def collect_checks(root: str | Path | None = None, extra_args: Sequence[str] = (
     if not tests.is_dir():
         raise FileNotFoundError(f"{tests}: --checks needs a source checkout with its tests/ folder")
     rec = _Recorder()
+    start = time.perf_counter()
     code = pytest.main([str(tests), "-q", "-p", "no:cacheprovider", *extra_args], plugins=[rec])
+    wall = time.perf_counter() - start
     rel = {}
     for nodeid, e in rec.tests.items():
         rel[nodeid if nodeid.startswith("tests/") else "tests/" + nodeid.split("tests/", 1)[-1]] = e
@@ -240,10 +250,12 @@ def collect_checks(root: str | Path | None = None, extra_args: Sequence[str] = (
     import numba
     import numpy
 
-    return {"exit_code": int(code), "counts": dict(sorted(counts.items())),
+    return {"exit_code": int(code), "counts": dict(sorted(counts.items())), "wall_s": round(wall, 1),
+            "pytest_args": ["-q", *extra_args],
             "environment": {"python": platform.python_version(), "numpy": numpy.__version__,
                             "numba": numba.__version__, "pytest": pytest.__version__},
-            "tests": dict(sorted((k, {"outcome": v["outcome"]}) for k, v in rel.items()))}
+            "tests": dict(sorted((k, {"outcome": v["outcome"], "duration_s": round(v["duration_s"], 3)})
+                                 for k, v in rel.items()))}
 
 
 # ---- helpers -------------------------------------------------------------------------------------
@@ -978,7 +990,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python tools/validation
     results = args.results if args.results is not None else args.out / "validation"
     if args.checks:
         results.mkdir(parents=True, exist_ok=True)
-        checks = collect_checks()
+        checks = collect_checks(extra_args=SUITE_ARGS)
         atomic_write_bytes(results / "checks.json", (json.dumps(checks, indent=1, sort_keys=True) + "\n").encode())
         print(f"wrote {results / 'checks.json'}: {checks['counts']}")
     if args.figures:
