@@ -1,4 +1,4 @@
-"""The agent scripts end to end on tiny budgets (reduced scenario: one cab car per trainset,
+"""The agent scripts end to end on tiny budgets (configs/tiny.yaml: one cab car per trainset,
 0.1 s), run as a user runs them, plus their refusal of bad flags before anything simulates."""
 
 from __future__ import annotations
@@ -12,11 +12,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-CAR = "[{name: A1, type: cab_car}]"
-SETS = ["--set", f"trainsets.moving.cars={CAR}", "--set", f"trainsets.standing.cars={CAR}",
-        "--set", "scenario.end_time=0.1"]
-ENV_OVERRIDES = ("env.overrides={trainsets.moving.cars: " + CAR + ", trainsets.standing.cars: " + CAR
-                 + ", scenario.end_time: 0.1}")
+SETS = ["--config", "tiny"]
 
 
 def run(module: str, *args: str, ok: bool = True, timeout: int = 300) -> subprocess.CompletedProcess:
@@ -74,7 +70,7 @@ def test_optuna_nsga2_two_objectives(tmp_path):
 def test_train_sb3_end_to_end(tmp_path, algo, extra):
     out = tmp_path / algo
     res = run("train_sb3", str(ROOT / "configs" / "agents" / f"{algo}.yaml"), "--timesteps", "4", "--n-envs", "2",
-              "--set", "training.eval_freq=4", "--set", "training.checkpoint_freq=4", "--set", ENV_OVERRIDES,
+              "--set", "training.eval_freq=4", "--set", "training.checkpoint_freq=4", "--set", "env.config=tiny",
               *extra, "--out", str(out))
     summary = json.loads((out / "summary.json").read_text())
     assert summary["simulations"] >= 4 and summary["policy_tcss"] is not None
@@ -105,6 +101,7 @@ def test_evaluate_equal_budgets(tmp_path):
     assert (out / "best_vs_simulations.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_bad_flags_are_refused_before_any_simulation(tmp_path):
     r = run("optuna_search", "--sampler", "tpee", "--n-trials", "0", "--out", str(tmp_path), ok=False)
     assert r.returncode == 2
@@ -120,6 +117,7 @@ def test_bad_flags_are_refused_before_any_simulation(tmp_path):
     assert r.returncode == 2 and "['dqn']: must be among" in r.stderr and "--budget 1: must be >= 2" in r.stderr
 
 
+@pytest.mark.slow
 def test_analysis_extras_read_a_study(tmp_path):
     """The [analysis] pieces docs/design-search.md names work on a study's storage (no simulation needed)."""
     pytest.importorskip("pandas")

@@ -30,6 +30,7 @@ def test_listed_packages_are_every_package_of_the_sources():
 
 
 @pytest.mark.slow
+@pytest.mark.own_kernels
 def test_wheel_installed_outside_the_checkout_runs_one_step(tmp_path):
     src = tmp_path / "src-copy"
     ignore = shutil.ignore_patterns("__pycache__", "*.egg-info", "build")
@@ -75,4 +76,4 @@ def test_wheel_installed_outside_the_checkout_runs_one_step(tmp_path):
     assert status in ("end_time", "collision_over", "derailed", "runaway", "diverged", "off_track")
     # a relative path resolves against the working directory, and the error says so
     assert f"relative path resolves against the working directory {work}" in out.stdout, out.stdout
-    assert "named configs ['paper', 'small']" in out.stdout, out.stdout
+    assert "named configs ['paper', 'small', 'tiny']" in out.stdout, out.stdout
