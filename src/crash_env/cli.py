@@ -67,19 +67,25 @@ def build_parser() -> argparse.ArgumentParser:
 # ---- studies (crash_env.studies) and the validation report (tools/validation_report.py) ----------
 def _add_study_parsers(sub) -> None:
     p = sub.add_parser(
-        "study", help="run (or resume) one of the paper's parameter studies or the sensitivity study",
+        "study", help="run (or resume) one of the paper's parameter studies, the sensitivity or the uncertainty study",
         description="Run one of the paper's studies (each case for both intermediate-coupler overload modes), "
                     "resumable and distributable through an Optuna storage; writes <out>/<study>.csv and "
                     "<out>/<study>.png. Studies: table4, height, pitch, yaw, anticlimber, all (the five), "
                     "sensitivity (open parameters, one at a time), en15227 (EN 15227 scenario 1: identical "
-                    "units at 36 km/h, 0 and 40 mm vertical offset, pass or fail per vehicle).",
+                    "units at 36 km/h, 0 and 40 mm vertical offset, pass or fail per vehicle), uncertainty "
+                    "(Morris screening of the config's uncertain inputs, then Sobol' indices of the --top "
+                    "ones, at fast fidelity: the spread of the TCSS and the indicators and the probability "
+                    "of each failure verdict; writes uncertainty.csv, indices.csv/.json, summary.json and "
+                    "the figures into --out, default runs/studies/uncertainty; resumable).",
     )
-    p.add_argument("name", help="table4 | height | pitch | yaw | anticlimber | all | sensitivity | en15227")
+    p.add_argument("name", help="table4 | height | pitch | yaw | anticlimber | all | sensitivity | en15227 | "
+                                "uncertainty")
     p.add_argument("--config", default="paper", help="base scenario: paper, small or a YAML path (default paper)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
                    help="override one value of the base config (repeatable)")
-    p.add_argument("--out", type=Path, default=Path("runs") / "studies", metavar="DIR",
-                   help="folder for the CSVs, figures and the default storage (default runs/studies)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="folder for the CSVs, figures and the default storage (default runs/studies; "
+                        "uncertainty: runs/studies/uncertainty)")
     p.add_argument("--workers", type=int, default=1, metavar="N",
                    help="local worker processes pulling cases from the storage (default 1)")
     p.add_argument("--storage", default=None, metavar="URL",
@@ -90,6 +96,19 @@ def _add_study_parsers(sub) -> None:
                         "en15227: the config's)")
     p.add_argument("--no-plots", action="store_true", help="write the CSVs only")
     p.add_argument("--quiet", action="store_true", help="no per-case progress lines")
+    u = p.add_argument_group("study uncertainty only")
+    u.add_argument("--trajectories", type=int, default=10, metavar="N",
+                   help="Morris trajectories, (inputs + 1) runs each a mode (default 10)")
+    u.add_argument("--sobol-n", type=int, default=64, metavar="N",
+                   help="Sobol' base points, a power of 2: N (top + 2) runs a mode (default 64)")
+    u.add_argument("--top", type=int, default=5, metavar="K", help="inputs taken on from Morris to Sobol' (default 5)")
+    u.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the samples and the bootstrap (default 0)")
+    u.add_argument("--paper-check", type=int, default=0, metavar="N",
+                   help="Sobol' rows rerun at paper fidelity: Spearman agreement of the TCSS (default 0)")
+    u.add_argument("--threads", type=int, default=None, metavar="N", help="Numba threads of the batches (default all)")
+    u.add_argument("--tcss-failure", type=float, default=None, metavar="X",
+                   help="TCSS of a run without one in the indices (default none: the TCSS then has no indices "
+                        "where a run failed; 1000 scores it as the design search does)")
 
     p = sub.add_parser(
         "validate", help="write docs/VALIDATION.md from stored study results and reference-check results "
@@ -116,11 +135,66 @@ def _compile_notice() -> None:
         print(COMPILE_NOTICE, file=sys.stderr, flush=True)
 
 
+#: the flags of ``study uncertainty`` (dest, flag, default)
+_UNCERTAINTY_FLAGS = (("trajectories", "--trajectories", 10), ("sobol_n", "--sobol-n", 64), ("top", "--top", 5),
+                      ("seed", "--seed", 0), ("paper_check", "--paper-check", 0), ("threads", "--threads", None),
+                      ("tcss_failure", "--tcss-failure", None))
+
+
+def _cmd_study_uncertainty(args) -> int:
+    import math
+
+    from .studies import MODES, StudyError, run_uncertainty_study
+
+    for dest, flag in (("workers", "--workers"), ("storage", "--storage")):
+        if getattr(args, dest) not in (None, 1):
+            raise _UsageError(f"{flag}: not used by study uncertainty (its runs are batches: --threads)")
+    if args.trajectories < 2:
+        raise _UsageError(f"--trajectories = {args.trajectories}: must be >= 2")
+    if args.sobol_n < 2 or args.sobol_n & (args.sobol_n - 1):
+        raise _UsageError(f"--sobol-n = {args.sobol_n}: must be a power of 2, at least 2")
+    for dest, flag, low in (("top", "--top", 1), ("seed", "--seed", 0), ("paper_check", "--paper-check", 0)):
+        if getattr(args, dest) < low:
+            raise _UsageError(f"{flag} = {getattr(args, dest)}: must be >= {low}")
+    if args.threads is not None and args.threads < 1:
+        raise _UsageError(f"--threads = {args.threads}: must be >= 1")
+    if args.tcss_failure is not None and not math.isfinite(args.tcss_failure):
+        raise _UsageError(f"--tcss-failure = {args.tcss_failure}: must be a finite number")
+    modes = MODES if args.modes is None else tuple(m.strip() for m in args.modes.split(","))
+    if not modes or any(m not in MODES for m in modes) or len(set(modes)) != len(modes):
+        raise _UsageError(f"--modes = {args.modes!r}: each must be one of {', '.join(MODES)}, once")
+    out = args.out if args.out is not None else Path("runs") / "studies" / "uncertainty"
+    _check_out_dir(out)
+    _compile_notice()
+    try:
+        r = run_uncertainty_study(args.config, out=out, overrides=args.overrides or None,
+                                  trajectories=args.trajectories, sobol_n=args.sobol_n, top=args.top, seed=args.seed,
+                                  paper_check=args.paper_check, modes=modes, threads=args.threads,
+                                  tcss_failure=args.tcss_failure, plots=not args.no_plots, progress=not args.quiet)
+    except StudyError as exc:
+        raise _UsageError(str(exc)) from None
+    print(f"uncertainty: {r['runs']} runs, {r['computed']} computed, {r['reused']} reused; top inputs "
+          f"{', '.join(r['top'])} -> {r['csv']}, {r['indices']}, {r['summary']}"
+          + "".join(f", {f}" for f in r["figures"]))
+    for mode, s in r["summary_data"]["modes"].items():
+        t = s["all_inputs"]["tcss"]
+        spread = "no run scored" if not t["n"] else f"TCSS median {t['median']:.3f} (5-95 % {t['p5']:.3f}-{t['p95']:.3f})"
+        fail = ", ".join(f"{k} {v['p']:.2f}" for k, v in s["all_inputs"]["failure_probability"].items() if v["n"])
+        print(f"  {mode}: {spread}, scored {s['all_inputs']['fraction_scored']:.2f}; P(failed verdict): {fail}")
+    return 0
+
+
 def _cmd_study(args) -> int:
     from .studies import StudyError, run_study
 
+    if args.name == "uncertainty":
+        return _cmd_study_uncertainty(args)
+    for dest, flag, default in _UNCERTAINTY_FLAGS:
+        if getattr(args, dest) != default:
+            raise _UsageError(f"{flag}: only for study uncertainty")
     if args.workers < 1:
         raise _UsageError(f"--workers = {args.workers}: must be >= 1")
+    args.out = args.out if args.out is not None else Path("runs") / "studies"
     _check_out_dir(args.out)
     modes = None if args.modes is None else tuple(m.strip() for m in args.modes.split(","))
     _compile_notice()

@@ -25,7 +25,11 @@ unless ``modes`` says otherwise):
 - ``sensitivity``: the open parameters (docs/model.md "open" items, ``[assumption]`` values of
   configs/paper.yaml), one at a time, low and high around the base config, the base config's
   overload mode only (:data:`SENSITIVITY`), plus diagnostic cases that are not part of the
-  ranking.
+  ranking;
+- ``uncertainty``: Morris screening of the config's uncertain inputs (its ``uncertainty:``
+  section), then Sobol' indices of the most influential, at ``fast`` fidelity, with the
+  distributions of the TCSS and the indicators and the probability of each failed verdict
+  (:func:`run_uncertainty_study`; not a case list: a sample, stored and resumed by its own CSV).
 
 The package, one job a module:
 
@@ -38,6 +42,7 @@ The package, one job a module:
   resumes and spreads over workers and machines (:func:`run_study`);
 - :mod:`~crash_env.studies.analysis`: readings of the rows (:func:`en15227_assessment`,
   :func:`sensitivity_ranking`);
+- :mod:`~crash_env.studies.uncertainty`: the uncertainty study (:func:`run_uncertainty_study`);
 - :mod:`~crash_env.studies.figures`: a study's figure from its CSV rows, no simulation
   (:func:`plot_study`, drawn by :mod:`crash_env.plots.studies`).
 """
@@ -50,6 +55,7 @@ from .cases import (EN15227_OFFSETS, EN15227_SPEED, MODES, PAPER_STUDIES, PAPER_
                     SENSITIVITY_DIAGNOSTICS, STUDIES, Case, Study, StudyError, study_cases, study_names)
 from .figures import plot_study
 from .queue import run_study
+from .uncertainty import STAGES, UNCERTAINTY_OUTPUTS, run_uncertainty_study
 from .rows import (CSV_COLUMNS, FINGERPRINTED, TCSS_TERMS, case_row, config_hash, model_fingerprint, read_csv,
                    study_key, write_csv)
 
@@ -57,4 +63,4 @@ __all__ = ["Case", "Study", "STUDIES", "PAPER_STUDIES", "SENSITIVITY", "SENSITIV
            "study_names", "study_cases", "run_study", "read_csv", "write_csv", "plot_study", "case_row",
            "CSV_COLUMNS", "StudyError", "EN15227_SPEED", "EN15227_OFFSETS", "en15227_assessment", "TCSS_TERMS",
            "sensitivity_ranking", "FAILURE_TCSS", "PAPER_TABLE4", "config_hash", "model_fingerprint",
-           "FINGERPRINTED", "study_key"]
+           "FINGERPRINTED", "study_key", "run_uncertainty_study", "UNCERTAINTY_OUTPUTS", "STAGES"]
