@@ -95,6 +95,7 @@ def test_a_tiny_study_writes_its_files_and_resumes_without_recomputing(tmp_path,
     resumed = run_uncertainty_study("small", out=out, **TINY)
     assert (resumed["computed"], resumed["reused"], counted["runs"]) == (5, RUNS - 5, RUNS + 5)
     assert (out / "indices.json").read_bytes() == indices
+    assert _rows(out / "uncertainty.csv") == rows  # the reused rows as they were written
 
     with pytest.raises(StudyError, match=r"seed \(--seed\): 0 there, 1 now"):
         run_uncertainty_study("small", out=out, **{**TINY, "seed": 1})

@@ -20,8 +20,9 @@ fidelity (``fast`` unless overridden):
 The outputs of a run are :data:`crash_env.uncertainty.OUTPUTS` (the TCSS, the indicators, a 0/1
 flag per failed verdict and ``scored``). The TCSS of a run without one is ``tcss_failure``
 (default NaN: the TCSS then has no indices in a mode where a run failed, its failures are in
-the flags; :data:`crash_env.FAILURE_TCSS` scores them as the design search does). An output
-that is not finite or constant over a stage's sample has no indices there (a note says why).
+the flags; :data:`crash_env.FAILURE_TCSS` scores them as the design search does). Morris
+takes the trajectories whose every run has a value of the output (at least 2); an output that
+is not finite over the Sobol sample, or constant, has no indices there (a note says why).
 
 Files in ``out`` (atomic writes): ``uncertainty.csv`` (one row per run: sample index, stage,
 mode, source of a paper rerun, every free input's value, the outputs, status, config hash and
@@ -290,7 +291,7 @@ def run_uncertainty_study(config="paper", *, out: str | os.PathLike = "runs/stud
         for i, x in enumerate(X):
             r = stored.get((stage, mode, i))
             if r is not None and all(r[n] == float(v) for n, v in zip(names, x)):
-                rows[(stage, mode, i)] = r
+                rows[(stage, mode, i)] = {**r, "sample": i}
                 Y[i] = [r[o] for o in outputs]
                 counts["reused"] += 1
             else:
@@ -319,13 +320,26 @@ def run_uncertainty_study(config="paper", *, out: str | os.PathLike = "runs/stud
     for m in modes:
         Y_nominal[m] = run_stage("nominal", m, nominal, _nominal_runner(base, m, threads))
         Y_morris[m] = run_stage("morris", m, X_morris, runners[m])
-        ok = [j for j, o in enumerate(outputs) if not _why(notes, m, "morris", o, _usable(Y_morris[m][:, j]))]
-        morris[m] = (ok, morris_analyze(free, X_morris, Y_morris[m][:, ok], levels=levels, seed=seed,
-                                        outputs=[outputs[j] for j in ok]) if ok else None)
-        if ok:
-            mu = morris[m][1].mu_star
-            rel = mu / np.where(mu.max(axis=1, keepdims=True) > 0, mu.max(axis=1, keepdims=True), 1.0)
-            selection_scores = np.maximum(selection_scores, rel.max(axis=0))
+        morris[m] = {}
+        per = len(free) + 1  # a trajectory's rows, consecutive in SALib's sample
+        for j, o in enumerate(outputs):
+            y = Y_morris[m][:, j]
+            # the elementary effects of the trajectories whose every run has a value
+            complete = np.all(np.isfinite(y.reshape(trajectories, per)), axis=1)
+            used = int(complete.sum())
+            keep = np.repeat(complete, per)
+            why = "" if used >= 2 else (f"{trajectories - used} of {trajectories} trajectories have a run without a "
+                                        "value (a run without a TCSS: see 'scored'); 2 complete ones are needed")
+            if _why(notes, m, "morris", o, why or _usable(y[keep])):
+                continue
+            if used < trajectories:
+                notes.append({"mode": m, "stage": "morris", "output": o,
+                              "trajectories": f"{used} of {trajectories} (the others have a run without a value)"})
+            res = morris_analyze(free, X_morris[keep], y[keep], levels=levels, seed=seed, outputs=[o])
+            morris[m][o] = (res.mu_star[0], res.mu_star_conf[0], res.sigma[0], used)
+            top_mu = float(np.max(res.mu_star[0]))
+            if top_mu > 0:
+                selection_scores = np.maximum(selection_scores, res.mu_star[0] / top_mu)
     chosen = [int(j) for j in np.argsort(-selection_scores, kind="stable")[:top]]
     top_inputs = [free[j] for j in chosen]
     X_sobol = sobol_sample(top_inputs, sobol_n, seed=seed)
@@ -362,17 +376,15 @@ def run_uncertainty_study(config="paper", *, out: str | os.PathLike = "runs/stud
         "score": {n: float(s) for n, s in zip(names, selection_scores)}, "top": [i.name for i in top_inputs]},
         "morris": {}, "sobol": {}, "notes": notes}
     for m in modes:
-        ok, res = morris[m]
         ind_json["morris"][m] = {}
-        for k, j in enumerate(ok):
-            order = np.argsort(-res.mu_star[k], kind="stable")
+        for o, (mu, mu_conf, sigma, used) in morris[m].items():
             entries = []
-            for rank, d in enumerate(order, start=1):
-                e = {"input": names[d], "rank": rank, "mu_star": float(res.mu_star[k, d]),
-                     "mu_star_conf": float(res.mu_star_conf[k, d]), "sigma": float(res.sigma[k, d])}
+            for rank, d in enumerate(np.argsort(-mu, kind="stable"), start=1):
+                e = {"input": names[d], "rank": rank, "mu_star": float(mu[d]), "mu_star_conf": float(mu_conf[d]),
+                     "sigma": float(sigma[d])}
                 entries.append(e)
-                ind_rows.append({"mode": m, "output": outputs[j], "method": "morris", **e})
-            ind_json["morris"][m][outputs[j]] = entries
+                ind_rows.append({"mode": m, "output": o, "method": "morris", **e})
+            ind_json["morris"][m][o] = entries
         ok, res = sobol[m]
         ind_json["sobol"][m] = {}
         for k, j in enumerate(ok):
