@@ -1,6 +1,11 @@
 """A non-editable install works anywhere: the wheel, installed outside the checkout, ships the
 named configs and runs ``gym.make("TrainCrash-v0")`` and one step from another directory.
 
+What this checks is the packaging, so the installed copy runs its core interpreted
+(``CRASH_ENV_INTERPRET=1``, crash_env.core._jit) on the shipped tiny config: compiling a copy of
+the kernels outside the checkout is the read-only install test's job
+(tests/reliability/test_readonly_install.py), and a second cold compile here would cost a minute.
+
 Fast by design: the wheel is built without build isolation (setuptools comes with the [test]
 extra) from a copy of the sources, and installed with ``--no-deps`` into a fresh virtual
 environment that reaches the test environment's dependencies through a path file (not its
@@ -30,7 +35,6 @@ def test_listed_packages_are_every_package_of_the_sources():
 
 
 @pytest.mark.slow
-@pytest.mark.own_kernels
 def test_wheel_installed_outside_the_checkout_runs_one_step(tmp_path):
     src = tmp_path / "src-copy"
     ignore = shutil.ignore_patterns("__pycache__", "*.egg-info", "build")
@@ -59,7 +63,7 @@ def test_wheel_installed_outside_the_checkout_runs_one_step(tmp_path):
     script = (
         "import os, gymnasium as gym, crash_env\n"
         f"assert crash_env.__file__.startswith({site!r}), crash_env.__file__\n"
-        "env = gym.make('TrainCrash-v0')\n"
+        "env = gym.make('TrainCrash-v0', config='tiny', overrides={'scenario.end_time': 0.02})\n"
         "obs, info = env.reset(seed=0)\n"
         "obs, reward, terminated, truncated, info = env.step(env.action_space.sample())\n"
         "print('STEP', info['status'], reward)\n"
@@ -69,6 +73,7 @@ def test_wheel_installed_outside_the_checkout_runs_one_step(tmp_path):
         "    print('ERR', exc)\n"
     )
     env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba-cache")
+    env["CRASH_ENV_INTERPRET"] = "1"
     out = subprocess.run([str(py), "-c", script], cwd=work, env=env, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
     assert "STEP " in out.stdout, out.stdout
