@@ -1,4 +1,4 @@
-"""Read-only installs (issue 9, part 6): the package imports and simulates when nothing beside
+"""Read-only installs: the package imports and simulates when nothing beside
 its sources can be written (no ``__pycache__``, no user cache folder), with Numba's compiled
 cache in NUMBA_CACHE_DIR when set, else in the fallback under the temporary folder
 (``crash_env.core`` settles it at import; see its docstring).
@@ -12,6 +12,7 @@ decorate the kernels ("cannot cache function ...: no locator available").
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -31,6 +32,12 @@ assert crash_env.__file__.startswith(sys.argv[1]), crash_env.__file__
 from crash_env.core import numba_cache_dir
 import crash_env.simulation, crash_env.env  # decorates every kernel (cache=True)
 out = {"fallback": numba_cache_dir()}
+if sys.argv[2] == "compile":
+    import numpy as np
+    from crash_env.core._jit import is_compiled
+    from crash_env.core.window import max_window_mean
+    values = np.sin(np.linspace(0.0, 3.0, 200))
+    out.update(compiled=is_compiled(max_window_mean), value=float(max_window_mean(values, 30, 1e-3)))
 if sys.argv[2] == "simulate":
     r = crash_env.simulate(sys.argv[3], {"scenario.end_time": 0.02})  # configs/tiny.yaml, shortened
     out.update(status=r.status, tcss=r.tcss)
@@ -79,14 +86,24 @@ def test_readonly_install_falls_back_to_a_temporary_numba_cache(readonly_copy):
 
 
 @pytest.mark.slow
-def test_readonly_install_simulates_with_numba_cache_dir(readonly_copy):
-    """NUMBA_CACHE_DIR, when set, is where the compiled kernels go (a full simulation compiles
-    them all: ~25 s, the one cold compile of the test run)."""
+def test_readonly_install_compiles_into_numba_cache_dir_and_simulates(readonly_copy):
+    """NUMBA_CACHE_DIR, when set, is where a compiled kernel goes, and a collision runs from the
+    read-only copy. One kernel shows where the cache goes as well as all of them would (a full
+    compile of a second copy would cost a minute of the suite); the collision runs with the copy's
+    core interpreted (CRASH_ENV_INTERPRET=1): the same sources, nothing compiled or written."""
+    import numpy as np
+
     site, blocker, tmp = readonly_copy
     cache = tmp / "numba-cache"
     before = _snapshot(site)
-    out = _run(site, blocker, tmp, "simulate", NUMBA_CACHE_DIR=str(cache))
+    out = _run(site, blocker, tmp, "compile", NUMBA_CACHE_DIR=str(cache))
     assert out.returncode == 0, out.stderr[-3000:]
-    assert '"fallback": null' in out.stdout and '"status": "end_time"' in out.stdout
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    values = np.sin(np.linspace(0.0, 3.0, 200))
+    assert res["fallback"] is None and res["compiled"]
+    assert res["value"] == pytest.approx(np.abs(values[30:] - values[:-30]).max() / (30 * 1e-3), rel=1e-12)
     assert any(cache.rglob("*.nbi")) and any(cache.rglob("*.nbc"))
+    out = _run(site, blocker, tmp, "simulate", NUMBA_CACHE_DIR=str(cache), CRASH_ENV_INTERPRET="1")
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert '"status": "end_time"' in out.stdout
     assert _snapshot(site) == before
