@@ -179,7 +179,7 @@ def _sb3_settings(argv: list[str]) -> dict:
     default = _literal(ROOT / "agents" / "train_sb3.py", "DEFAULT_TRAINING")
     return {"algo": y.get("algo", "ppo"), "n_envs": int(tr.get("n_envs", default["n_envs"])),
             "n_steps": int(hp.get("n_steps", 2048)),
-            "total_timesteps": int(_flag(argv, "--timesteps", tr.get("total_timesteps", default["total_timesteps"])))}
+            "total_timesteps": int(_flag(argv, "--timesteps", tr.get("n_timesteps", default["n_timesteps"])))}
 
 
 def evaluate_simulations(budget: int, methods, ppo: dict, sac: dict) -> int:

@@ -52,3 +52,14 @@ def test_evaluate_one_seed_counts_each_method():
     assert evaluate_simulations(8, methods, ppo, sac) == 4 * 8 + 16 + 8
     assert evaluate_simulations(24, methods, ppo, sac) == 4 * 24 + 24 + 24
     assert evaluate_simulations(200, methods, ppo, sac) == 4 * 200 + 256 + 200
+
+
+def test_every_timed_command_plans_from_its_documented_command_line_and_agent_file():
+    """plan() reads each command's budget from its flags and its agent YAML (the keys the agents
+    read): the default budgets of docs/design-search.md, before anything is run."""
+    from benchmarks.baselines import COMMANDS, plan
+
+    planned = {c["name"]: plan(c) for c in COMMANDS if "skip" not in c}
+    assert {n: p["default_budget"] for n, p in planned.items()} == {
+        "optuna_tpe": 200, "optuna_nsga2": 400, "ppo_random": 4096, "sac": 2048, "evaluate": 200}
+    assert all(p["default_sims"] >= p["default_budget"] for p in planned.values())
