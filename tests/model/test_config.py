@@ -167,3 +167,33 @@ def test_a_bare_name_loads_the_shipped_config_and_a_near_miss_is_named(tmp_path,
     (tmp_path / "paper").write_text("scenario: 1\n")  # a file of that name in the working directory wins
     with pytest.raises(ConfigError, match="top level|scenario"):
         crash_env.load_config("paper")
+
+
+def test_a_file_read_again_gives_its_current_values_and_overrides_never_reach_the_parsed_copy(tmp_path, paper_path):
+    """The loader keeps a file's parsed YAML by its path and stamp: an edited file is read anew,
+    and what a load overrides or changes never reaches the kept copy."""
+    import os
+
+    path = tmp_path / "cfg.yaml"
+    text = paper_path.read_text(encoding="utf-8")
+    path.write_text(text, encoding="utf-8")
+    a = crash_env.load_config(path)
+    b = crash_env.load_config(path, {"scenario.impact_speed": 10.0, "devices.heading_coupler.swing.pivot_friction": 0.2})
+    c = crash_env.load_config(path)
+    assert b.scenario.impact_speed == 10.0 and c == a
+    # the YAML alias stays shared in each copy: the heading coupler's swing is the intermediate's
+    assert c.devices.heading_coupler.swing == c.devices.intermediate_coupler.swing
+    assert "\n  impact_speed: " in text
+    path.write_text(text.replace("\n  impact_speed: ", "\n  impact_speed: 12.5  # was ", 1), encoding="utf-8")
+    st = path.stat()
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))  # a new stamp, whatever the clock
+    assert crash_env.load_config(path).scenario.impact_speed == 12.5
+
+
+def test_a_file_extended_by_another_keeps_its_own_values(tmp_path, paper_path):
+    """``extends`` merges the child over the parent's parsed YAML: the parent's kept copy is not
+    the one merged into."""
+    (tmp_path / "child.yaml").write_text(f"extends: {paper_path}\nscenario:\n  impact_speed: 9.0\n", encoding="utf-8")
+    for _ in range(2):  # the second read of each file comes from the kept copy
+        assert crash_env.load_config(tmp_path / "child.yaml").scenario.impact_speed == 9.0
+        assert crash_env.load_config(paper_path).scenario.impact_speed == pytest.approx(13.333333333333334)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import os
 import re
@@ -279,6 +280,15 @@ def named_config_path(name: str) -> Path | None:
     return None
 
 
+@functools.lru_cache(maxsize=32)
+def _parsed_file(path: str, mtime_ns: int, size: int):
+    """The parsed YAML of a file, by its path and stamp (an edited file is read again): PyYAML's
+    constructor is Python even over the C parser, ~10 ms for configs/paper.yaml; callers get a
+    deep copy (YAML aliases stay shared within it)."""
+    with open(path, encoding="utf-8") as fh:
+        return yaml_load(fh)
+
+
 def _read_yaml(path: Path, _seen: tuple = ()) -> dict:
     """Read a config file; a top-level ``extends: other.yaml`` (relative to this file) loads that
     file first and merges this one over it (mappings by key, lists and values replaced)."""
@@ -294,8 +304,8 @@ def _read_yaml(path: Path, _seen: tuple = ()) -> dict:
             hint = f"; nor is it a named config ({names}{did_you_mean(str(path), names)})"
         raise ConfigError([f"config file {str(path)!r} does not exist{where}{hint}"])
     try:
-        with open(path, encoding="utf-8") as fh:
-            data = yaml_load(fh)
+        st = path.stat()
+        data = copy.deepcopy(_parsed_file(str(path.resolve()), st.st_mtime_ns, st.st_size))
     except yaml.YAMLError as exc:
         raise ConfigError([f"{path}: not valid YAML: {exc}"]) from None
     except UnicodeDecodeError as exc:
