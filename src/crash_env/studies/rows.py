@@ -141,22 +141,24 @@ def case_row(case: Case, result, config_name: str, config_hash: str, *,
 
 
 def _cell(v) -> str:
+    """A CSV cell: a float as its repr (exact), a missing value (None or NaN) empty."""
     if v is None:
         return ""
     if isinstance(v, float):
-        return repr(v)
+        return "" if math.isnan(v) else repr(v)
     return str(v)
 
 
-def write_csv(path: str | os.PathLike, rows: Iterable[Mapping]) -> Path:
-    """Write rows (dicts over :data:`CSV_COLUMNS`) atomically: temporary file, then rename."""
+def write_csv(path: str | os.PathLike, rows: Iterable[Mapping], columns: Sequence[str] = CSV_COLUMNS) -> Path:
+    """Write rows (dicts over ``columns``, by default :data:`CSV_COLUMNS`) atomically: temporary
+    file, then rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(CSV_COLUMNS)
+    w.writerow(columns)
     for r in rows:
-        w.writerow([_cell(r.get(c)) for c in CSV_COLUMNS])
+        w.writerow([_cell(r.get(c)) for c in columns])
     atomic_write_bytes(path, buf.getvalue().encode("utf-8"))
     return path
 

@@ -40,7 +40,6 @@ it is refused, naming what differs.
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 import os
@@ -52,7 +51,7 @@ import numpy as np
 
 from ..files import atomic_write_bytes
 from .cases import MODES, StudyError
-from .rows import config_hash, model_fingerprint
+from .rows import config_hash, model_fingerprint, write_csv
 
 __all__ = ["run_uncertainty_study", "UNCERTAINTY_OUTPUTS", "STAGES"]
 
@@ -71,23 +70,6 @@ _SETTING_NAMES = {"config_hash": "config hash (--config, --set)",
                   "seed": "seed (--seed)", "trajectories": "trajectories (--trajectories)", "sobol_n": "sobol_n (--sobol-n)",
                   "top": "top (--top)", "paper_check": "paper_check (--paper-check)", "modes": "modes (--modes)",
                   "tcss_failure": "tcss_failure (--tcss-failure)", "fidelity": "fidelity (--set integration.fidelity)"}
-
-
-def _cell(v) -> str:
-    if v is None:
-        return ""
-    if isinstance(v, float):
-        return "" if math.isnan(v) else repr(v)
-    return str(v)
-
-
-def _write_csv(path: Path, columns: Sequence[str], rows: Sequence[Mapping]) -> None:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(columns)
-    for r in rows:
-        w.writerow([_cell(r.get(c)) for c in columns])
-    atomic_write_bytes(path, buf.getvalue().encode("utf-8"))
 
 
 def _read_rows(path: Path, columns: Sequence[str], numeric: set) -> list[dict]:
@@ -281,7 +263,7 @@ def run_uncertainty_study(config="paper", *, out: str | os.PathLike = "runs/stud
     def save():
         order = {s: k for k, s in enumerate(STAGES)}
         ordered = sorted(rows.values(), key=lambda r: (order[r["stage"]], modes.index(r["mode"]), r["sample"]))
-        _write_csv(csv_path, columns, ordered)
+        write_csv(csv_path, ordered, columns)
 
     def run_stage(stage: str, mode: str, X: np.ndarray, runner, sources: Sequence[str] | None = None) -> np.ndarray:
         """The outputs (rows, k) of the stage's sample X: rows already stored (same values) are
@@ -398,7 +380,7 @@ def run_uncertainty_study(config="paper", *, out: str | os.PathLike = "runs/stud
             ind_json["sobol"][m][outputs[j]] = entries
     ind_cols = ("mode", "output", "method", "input", "rank", "mu_star", "mu_star_conf", "sigma", "S1", "S1_conf",
                 "ST", "ST_conf")
-    _write_csv(out / "indices.csv", ind_cols, ind_rows)
+    write_csv(out / "indices.csv", ind_rows, ind_cols)
     _json(out / "indices.json", ind_json)
     summary: dict[str, Any] = {"settings": _finite(settings), "modes": {}}
     for m in modes:
