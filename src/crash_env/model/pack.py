@@ -198,6 +198,7 @@ class _FixedPart(NamedTuple):
     no device value but the stops. Built once per distinct :func:`_fixed_key` and shared, read
     only, by the packs with that key: the one in-memory cache of the packer."""
 
+    tm: object  #: the track model (model.track.TrackModel) under every car
     rigid: bool
     nk: int
     nsl: int
@@ -225,8 +226,8 @@ def _fixed_key(config: Config) -> str:
 
 
 def _pack_fixed(config: Config) -> _FixedPart:
-    cars = train_layout(config).cars  # their order, types and headings; their places are per pack
     tm = track_model(config)
+    cars = train_layout(config, tm).cars  # their order, types and headings; their places are per pack
     rigid = config.integration.fidelity == "fast" or config.integration.longitudinal_only
     # fidelity "fast": the track is rigid, so its DOFs are left out of the state (no rail modes,
     # no sleepers): the loop then integrates the 38 vehicle DOFs per car only. longitudinal_only
@@ -244,7 +245,7 @@ def _pack_fixed(config: Config) -> _FixedPart:
     elements = tuple(_stepping.fixed_elements(config, rest.vms, track.omega_track, contact.tables, rest.wheel_loads,
                                               stops.stop_G))
     _caches.mark_finite(*contact[3:], *track[:4], *rest[:10], stops.stop_G, stops.stop_e0, *stops[3:], *veh_cols)
-    return _FixedPart(rigid, nk, nsl, contact, track, rest, stops, veh_cols, flange, elements)
+    return _FixedPart(tm, rigid, nk, nsl, contact, track, rest, stops, veh_cols, flange, elements)
 
 
 def pack(config: Config) -> tuple[Packed, PackInfo]:
@@ -256,7 +257,7 @@ def pack(config: Config) -> tuple[Packed, PackInfo]:
     (:func:`_static_start`), the interfaces (:func:`_pack_interfaces`) and the integration
     settings with the stable step (:func:`_pack_settings`)."""
     fx = _caches.cached(_caches.FIXED, _fixed_key(config), lambda: _pack_fixed(config), limit=_caches.FIXED_MAX)
-    layout = train_layout(config)
+    layout = train_layout(config, fx.tm)
     st = _static_start(config, layout.cars, fx)
     itf = _pack_interfaces(config, layout, st.x0, fx.rest.u_ref)
     return _pack_settings(config, fx, layout, st, itf)

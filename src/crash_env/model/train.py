@@ -74,11 +74,12 @@ def _end_distance(config: Config, car_type: str, end: str) -> float:
     return (ct.front_end if end == "front" else ct.rear_end).distance
 
 
-def train_layout(config: Config) -> TrainLayout:
-    """Place both trainsets and their track sections."""
+def train_layout(config: Config, track: TrackModel | None = None) -> TrainLayout:
+    """Place both trainsets and their track sections (``track``: the config's track model, when
+    it is already built)."""
     dev = config.devices
     gap = config.scenario.initial_gap
-    tm = track_model(config)
+    tm = track if track is not None else track_model(config)
     cars: list[CarLayout] = []
     interfaces: list[Interface] = []
     for side, direction in (("moving", -1.0), ("standing", 1.0)):
