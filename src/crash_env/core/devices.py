@@ -360,9 +360,9 @@ def series_coupler_force(pa, sa, pb, sb, total):
     F_a(x_a) = F_b(x_b) on the current paths (an internal massless node), commits both states and
     returns (F [N], x_a [m]). g(x_a) = F_a(x_a) - F_b(total - x_a) is non-decreasing (shear is
     capped at the shearing force during the solve), so two bisections (60 halvings each) find
-    the ends of its root interval; the midpoint is taken, which splits a shared plateau (both
-    tubes crushing) evenly and deterministically. Once either coupler has sheared off, the pair
-    carries no load. Both couplers must be of overload mode 'shear' (checked in Python).
+    the ends of its root interval, sharing each evaluation until they part at a g(mid) = 0; the
+    midpoint is taken, which splits a shared plateau (both tubes crushing) evenly and
+    deterministically. Once either coupler has sheared off, the pair carries no load. Both couplers must be of overload mode 'shear' (checked in Python).
     """
     if sa[CS_SHEARED] > 0.5 or sb[CS_SHEARED] > 0.5:
         return 0.0, 0.5 * total
@@ -373,25 +373,31 @@ def series_coupler_force(pa, sa, pb, sb, total):
     qb = _values(pb, COUPLER_NPARAM)
     ua = _values(sa, COUPLER_NSTATE)
     ub = _values(sb, COUPLER_NSTATE)
-    # lower end: smallest x with g(x) >= 0
+    # the two bisections (lower end: smallest x with g(x) >= 0; upper end: largest x with
+    # g(x) <= 0) take the same branch wherever g(mid) != 0, so they share each evaluation until
+    # the first mid with g(mid) == 0 (a shared plateau) and go on apart from there
     lo = 0.5 * total - span
     hi = 0.5 * total + span
+    lo2 = lo
+    hi2 = hi
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        if coupler_trial_force(qa, ua, mid, 1.0) - coupler_trial_force(qb, ub, total - mid, 1.0) >= 0.0:
+        g = coupler_trial_force(qa, ua, mid, 1.0) - coupler_trial_force(qb, ub, total - mid, 1.0)
+        if lo2 != lo or hi2 != hi:
+            mid2 = 0.5 * (lo2 + hi2)
+            g2 = coupler_trial_force(qa, ua, mid2, 1.0) - coupler_trial_force(qb, ub, total - mid2, 1.0)
+        else:
+            mid2 = mid
+            g2 = g
+        if g >= 0.0:
             hi = mid
         else:
             lo = mid
-    r1 = hi
-    lo = 0.5 * total - span
-    hi = 0.5 * total + span
-    for _ in range(60):  # upper end: largest x with g(x) <= 0
-        mid = 0.5 * (lo + hi)
-        if coupler_trial_force(qa, ua, mid, 1.0) - coupler_trial_force(qb, ub, total - mid, 1.0) > 0.0:
-            hi = mid
+        if g2 > 0.0:
+            hi2 = mid2
         else:
-            lo = mid
-    xa = 0.5 * (r1 + lo)
+            lo2 = mid2
+    xa = 0.5 * (hi + lo2)
     xb = total - xa
     coupler_commit(pa, sa, xa)
     coupler_commit(pb, sb, xb)
@@ -523,26 +529,30 @@ def series_coupler_force_tab(pa, ta, na, sa, pb, tb, nb, sb, total):
     qb = _values(pb, COUPLER_NPARAM)
     ua = _values(sa, COUPLER_NSTATE)
     ub = _values(sb, COUPLER_NSTATE)
-    lo = 0.5 * total - span
+    lo = 0.5 * total - span  # the two bisections share their evaluations (series_coupler_force)
     hi = 0.5 * total + span
+    lo2 = lo
+    hi2 = hi
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        if (coupler_trial_force_tab(qa, ta, na, ua, mid, 1.0)
-                - coupler_trial_force_tab(qb, tb, nb, ub, total - mid, 1.0) >= 0.0):
+        g = (coupler_trial_force_tab(qa, ta, na, ua, mid, 1.0)
+             - coupler_trial_force_tab(qb, tb, nb, ub, total - mid, 1.0))
+        if lo2 != lo or hi2 != hi:
+            mid2 = 0.5 * (lo2 + hi2)
+            g2 = (coupler_trial_force_tab(qa, ta, na, ua, mid2, 1.0)
+                  - coupler_trial_force_tab(qb, tb, nb, ub, total - mid2, 1.0))
+        else:
+            mid2 = mid
+            g2 = g
+        if g >= 0.0:
             hi = mid
         else:
             lo = mid
-    r1 = hi
-    lo = 0.5 * total - span
-    hi = 0.5 * total + span
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if (coupler_trial_force_tab(qa, ta, na, ua, mid, 1.0)
-                - coupler_trial_force_tab(qb, tb, nb, ub, total - mid, 1.0) > 0.0):
-            hi = mid
+        if g2 > 0.0:
+            hi2 = mid2
         else:
-            lo = mid
-    xa = 0.5 * (r1 + lo)
+            lo2 = mid2
+    xa = 0.5 * (hi + lo2)
     xb = total - xa
     coupler_commit_tab(pa, ta, na, sa, xa)
     coupler_commit_tab(pb, tb, nb, sb, xb)
