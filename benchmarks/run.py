@@ -11,6 +11,8 @@ Figures (median and spread over repetitions; ratios where they compare):
   parallel efficiency; and for the env as a user runs it, designs per second of crash_env.evaluate_batch
   (random table4 designs) on 1 and 2 threads for each fidelity;
 - scaling with cars per trainset (2, 4, 8, 16): time per car per step;
+- tabulated force-crush laws against the built-in ones (benchmarks/tables.py), per fidelity: time
+  per step of the same laws as tables and of multi-point tables over the built-in laws';
 - start-up: import plus first collision with an empty Numba cache and with a warm one
   (subprocesses);
 - fidelity: "fast" against "paper" over the paper's studies and a seeded random sample of 66
@@ -57,6 +59,7 @@ GOALS = {
     "fast_max_abs_tcss_diff": 0.5,
     "fast_spearman": 0.95,
     "scaling_flat_within": 0.20,
+    "tables_within": 0.10,
     "warm_start_s": 3.0,
     "cold_start_s": 60.0,
 }
@@ -280,6 +283,14 @@ def start_up(cfg, cache: str) -> dict:
             "compile_s": float(sim1) - float(sim2), "specialisations": int(n)}
 
 
+def bench_tables_cost(reps: int) -> dict:
+    """The tabulated laws against the built-in ones (benchmarks/tables.py: the built-in laws, the
+    same laws as tables, multi-point tables; runs alternating), at both fidelities."""
+    from benchmarks import tables
+
+    return {"fast": tables.bench_tables(max(15, 5 * reps), "fast"), "paper": tables.bench_tables(reps + 2, "paper")}
+
+
 def bench_startup() -> dict:
     """:func:`start_up` of configs/small.yaml on an empty Numba cache (``cold_cache``: the first
     run on a fresh install) and then on the cache it filled (``warm_cache``)."""
@@ -474,6 +485,11 @@ def report(r: dict) -> str:
         L.append(f"{'scaling (' + fid + '): us per car per step (cars per trainset)':<52}{per}")
         L.append(f"{'  max / min of medians (of best runs)':<52}{_fmt(s['max_over_min']):>14}{'<= 1.2':>12}"
                  f"   ({_fmt(s.get('best_max_over_min'))})")
+    for fid, t in (r.get("tables") or {}).items():
+        L.append(f"{'tabulated laws (' + fid + '): per step / built-in':<52}"
+                 f"{_fmt(t['as tables']['ratio_per_step']):>14}{'<= 1.1':>12}"
+                 f"   multi-point {_fmt(t['multi-point']['ratio_per_step'])}, CPU {_fmt(t['as tables']['cpu_ratio_per_step'])}"
+                 f" / {_fmt(t['multi-point']['cpu_ratio_per_step'])} (median of {t['reps']})")
     st = r["startup"]
     L.append(f"{'start-up, empty Numba cache [s]':<52}{_fmt(st['cold_cache']['s']):>14}{'<= 60':>12}")
     if "compile_s" in st["cold_cache"]:
@@ -566,6 +582,7 @@ def main(argv=None) -> int:
     r["batch"] = bench_batch(args.reps)
     r["scaling"] = bench_scaling((2, 4, 8) if args.quick else (2, 4, 8, 16), args.reps)
     r["scaling_fast"] = bench_scaling((2, 4, 8) if args.quick else (2, 4, 8, 16), args.reps, "fast")
+    r["tables"] = bench_tables_cost(args.reps)
     r["designs"] = bench_designs(args.reps)
     r["fidelity"] = bench_fidelity(4 if args.quick else 22)
     r["rail_modes"] = bench_rail_modes(args.reps)
