@@ -8,7 +8,8 @@ A snapshot holds, for each case, the result's dictionary (wall time left out),
 every history series, the warnings and status, and every array of the packed
 model. ``compare`` exits with 1 at the first difference and names its path; a packed
 array new in the second snapshot (an additive feature's field) is listed, not compared, and
-one missing from it is a difference.
+one missing from it is a difference; a settings vector ``sim`` grown by trailing zeros (an
+additive feature's settings, off) is compared on the old length.
 """
 from __future__ import annotations
 
@@ -94,6 +95,19 @@ def _new_packed_fields(a: dict, b: dict) -> set[str]:
     return new
 
 
+def _grown_settings(a: dict, b: dict) -> bool:
+    """A settings vector (``sim``) of b longer than a's by trailing zeros (new settings, off): cut to
+    a's length in place, so the rest is compared; True if any was. A nonzero tail is left, and differs."""
+    grown = False
+    for name, case in b.items():
+        if isinstance(case, dict) and "packed" in case and name in a and "sim" in case["packed"]:
+            old, new = a[name]["packed"].get("sim"), case["packed"]["sim"]
+            if old is not None and new.shape[0] > old.shape[0] and not np.any(new[old.shape[0]:]):
+                case["packed"]["sim"] = new[:old.shape[0]].copy()
+                grown = True
+    return grown
+
+
 def main(argv: list[str]) -> int:
     if len(argv) == 2 and argv[0] == "snap":
         with open(argv[1], "wb") as fh:
@@ -104,6 +118,8 @@ def main(argv: list[str]) -> int:
         with open(argv[1], "rb") as fa, open(argv[2], "rb") as fb:
             a, b = pickle.load(fa), pickle.load(fb)
         new = _new_packed_fields(a, b)
+        if _grown_settings(a, b):
+            print(f"settings vector sim longer in {argv[2]} by zeros only (new settings, off): compared on the old length")
         if new:
             print(f"packed arrays new in {argv[2]} (not compared): {', '.join(sorted(new))}")
         try:
