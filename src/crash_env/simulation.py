@@ -736,7 +736,15 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
     limits = (wl_limit, tc.crush_limit, tc.acceleration_limit)
     approach = np.array([m.crush_max for m in memory])
     if_pairs = np.array([(itf.car_a, itf.car_b) for itf in layout.interfaces], dtype=np.int64).reshape(ni, 2)
-    per_end, crush = car_end_crush(approach, if_pairs, nc, tc.crush_reading, _end_shares(config, info))
+    shares = _end_shares(config, info)
+    obstacle = info.obstacle_path  # partner 'obstacle': the heading interface's series path
+    cab_crush = None
+    if obstacle is not None:  # the cab's share of the series pair's approach: its crush on the pack's path
+        k = next(k for k, itf in enumerate(layout.interfaces) if itf.kind == "heading")
+        cab_crush = float(np.interp(max(approach[k], 0.0), [p[0] for p in obstacle.curve], obstacle.crush_a))
+        shares = shares.copy()
+        shares[k] = cab_crush / approach[k] if approach[k] > 0.0 else 1.0
+    per_end, crush = car_end_crush(approach, if_pairs, nc, tc.crush_reading, shares)
     # survival space: each end's own crush (half its pair's: in series at one force) past its own zone
     # (the crush zone its end brings to the interface: car_ends.cab at the heading one,
     # car_ends.intermediate between cars, or the car type's own)
@@ -744,6 +752,10 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
     for k, itf in enumerate(layout.interfaces):
         for c, end in ((itf.car_a, itf.end_a), (itf.car_b, itf.end_b)):
             own = 0.5 * max(approach[k], 0.0)
+            if obstacle is not None and itf.kind == "heading":
+                if c == itf.car_b:  # the obstacle is no vehicle: it has no survival space
+                    continue
+                own = cab_crush
             zone = config.end_devices(layout.cars[c].side, layout.cars[c].index, end).crush_zone.length
             survival[c] = max(survival[c], survival_space(own, zone))
     t_h = h[:, 0]
@@ -756,7 +768,8 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
         pulse = pulse_mean_deceleration(t_h, v_own) if ok_hist else float("nan")
         ind = VehicleIndicators(float(lift[c]), float(crush[c]), float(acc[c]), signed, pulse, float(survival[c]))
         idx = indicator_indices(ind, *limits)
-        in_tcss = tc.vehicles == "both" or car.side == "moving"
+        # an obstacle is no vehicle of the verdicts or the TCSS (docs/model.md 8b)
+        in_tcss = (tc.vehicles == "both" or car.side == "moving") and not (obstacle is not None and car.side == "standing")
         ends = tuple((if_names[k], float(per_end[k, e])) for k in range(ni) for e in range(2) if if_pairs[k, e] == c)
         vehicles.append(VehicleResult(names[c], car.side, car.index, ind, idx, vehicle_safety_score(idx), in_tcss,
                                       ends))
@@ -768,7 +781,14 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
         overlap = plate - m.anti_climber_face_offset if met else None
         itf_results.append(InterfaceResult(if_names[k], itf.kind, m.loaded, m.offset_at_load, m.override_motion,
                                            overlap, overload[k]))
-    verdicts = _verdicts(status, vd, derail_limit, vehicles, itf_results)
+    if obstacle is None:
+        verdicts = _verdicts(status, vd, derail_limit, vehicles, itf_results)
+    else:  # the obstacle is no vehicle; override is a vehicle-to-vehicle criterion: not at the heading interface
+        verdicts = _verdicts(status, vd, derail_limit, [v for v in vehicles if v.side == "moving"],
+                             [i for i in itf_results if i.kind != "heading"])
+        o = verdicts["override"]
+        verdicts["override"] = Verdict("override", o.passed, o.value, o.limit, o.where,
+                                       "within the moving unit only: override does not apply to a road vehicle")
     ok = status in OK_STATUSES
     oot = run.out_of_table
     if ok:

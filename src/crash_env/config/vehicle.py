@@ -12,7 +12,7 @@ from pydantic import model_validator
 
 from .base import NonNegative, Positive, Section, field
 from .devices import AntiClimber, CabEnd, Coupler
-from .partners import SideBuffers
+from .partners import Obstacle, SideBuffers
 
 __all__ = [
     "RigidBody",
@@ -196,20 +196,26 @@ class Trainset(Section):
 
 
 #: what the moving unit collides with (``trainsets.standing.partner``; docs/model.md 8b)
-PARTNERS = ("train", "rigid_wall", "wagon")
+PARTNERS = ("train", "rigid_wall", "wagon", "obstacle")
 
 
 class StandingTrainset(Trainset):
     """The standing side of the scenario: a trainset (``partner: train``, its ``cars``) or another
     collision partner (docs/model.md 8b)."""
 
-    partner: Literal["train", "rigid_wall", "wagon"] = field(
+    partner: Literal["train", "rigid_wall", "wagon", "obstacle"] = field(
         "", "what the moving unit collides with: 'train' (the cars listed here, at rest), 'rigid_wall' (the "
         "crash-zone test: a fixed rigid plane that the moving unit's heading coupler, anti-climbers and cab end "
         "meet, nothing of it moving or deforming; cars is left out: the wall stands in as one held car, the mirror "
         "of the moving unit's lead car, with rigid devices), 'wagon' (one car, listed in cars, of a car type with "
-        "the wagon's mass on its bogies; its end a rigid headstock plane with two side buffers, see buffers)",
+        "the wagon's mass on its bogies; its end a rigid headstock plane with two side buffers, see buffers), "
+        "'obstacle' (EN 15227 scenario 3: a deformable road vehicle at a level crossing, see obstacle; cars is left "
+        "out: it stands in as one car of the moving lead car's type with only its carbody's x free and its "
+        "obstacle's mass, its face touching the unit's cab end)",
         default="train")
+    obstacle: Obstacle | None = field(
+        "", "the deformable obstacle of an 'obstacle' partner (required there, refused for the other partners)",
+        default=None)
     buffers: SideBuffers | None = field(
         "", "the side buffers of a 'wagon' partner (required there, refused for the other partners)", default=None)
 
@@ -224,6 +230,11 @@ class StandingTrainset(Trainset):
                                  "carries the wagon's mass on its bogies)")
         elif self.buffers is not None:
             raise ValueError(f"buffers: given for partner {self.partner!r}: side buffers belong to partner 'wagon'")
+        if self.partner == "obstacle" and self.obstacle is None:
+            raise ValueError("obstacle: missing: partner 'obstacle' needs its obstacle (mass, face_bottom, face_top, "
+                             "width, lateral_offset, curve, unloading_stiffness, road_friction)")
+        if self.partner != "obstacle" and self.obstacle is not None:
+            raise ValueError(f"obstacle: given for partner {self.partner!r}: it belongs to partner 'obstacle'")
         return self
 
 
@@ -239,22 +250,24 @@ class Trainsets(Section):
         if not isinstance(data, dict):
             return data
         st, mv = data.get("standing"), data.get("moving")
-        if not isinstance(st, dict) or st.get("partner", "train") != "rigid_wall" or not isinstance(mv, dict):
+        partner = st.get("partner", "train") if isinstance(st, dict) else None
+        if partner not in ("rigid_wall", "obstacle") or not isinstance(mv, dict):
             return data
         lead = (mv.get("cars") or [None])[0]
         if isinstance(lead, CarPlacement):
             lead = lead.model_dump()
         if not isinstance(lead, dict) or "type" not in lead:
             return data  # the moving trainset's own errors name it
-        stand_in = {"name": "wall", "type": lead["type"], "reversed": bool(lead.get("reversed", False))}
+        name = "wall" if partner == "rigid_wall" else "obstacle"
+        stand_in = {"name": name, "type": lead["type"], "reversed": bool(lead.get("reversed", False))}
         cars = st.get("cars")
         if cars is not None:
             given = [c.model_dump() if isinstance(c, CarPlacement) else c for c in cars]
             if (len(given) != 1 or not isinstance(given[0], dict) or given[0].get("type") != stand_in["type"]
                     or bool(given[0].get("reversed", False)) != stand_in["reversed"]):
                 raise ValueError(
-                    f"trainsets.standing.cars = {cars!r}: with partner 'rigid_wall' leave cars out (the wall stands "
-                    f"in as one held car of the moving unit's lead type {stand_in['type']!r}, reversed "
-                    f"{stand_in['reversed']}, the mirror plane of its end); rule: no cars, or exactly that one")
+                    f"trainsets.standing.cars = {cars!r}: with partner {partner!r} leave cars out (the {name} stands "
+                    f"in as one car of the moving unit's lead type {stand_in['type']!r}, reversed "
+                    f"{stand_in['reversed']}, the mirror of its end); rule: no cars, or exactly that one")
             return data
         return {**data, "standing": {**st, "cars": [stand_in]}}

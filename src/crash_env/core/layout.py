@@ -118,7 +118,10 @@ S_FLANGE = 10  #: derailment limit: wheel lift [m] above which the run fails (ve
 S_SKIP = 11  #: profiling only (benchmarks): bit mask of force parts left out, see SKIP_*
 S_RIGID_TRACK = 12  #: 1: rigid track (fidelity "fast", integration.longitudinal_only): rails fixed, no track forces
 S_KE_CAP = 13  #: kinetic energy no run can reach [J] (see simulation.DIVERGED_ENERGY): above it, diverged
-SIM_N = 14
+#: road friction (partner 'obstacle'): its Coulomb force mu m g [N] (0: none), the car whose carbody x
+#: it acts on, its regularisation speed [m/s] (docs/model.md 8b)
+S_ROAD_F, S_ROAD_CAR, S_ROAD_VREG = 14, 15, 16
+SIM_N = 17
 SKIP_VEHICLE, SKIP_TRACK, SKIP_CONTACT, SKIP_INTERFACES = 1, 2, 4, 8
 
 # ---- status codes --------------------------------------------------------------------------------

@@ -597,6 +597,19 @@ def forces(p, x, v, ist, f, diag, ifout, lift, work):
         pads_onto_rails(f, work.pfall, p.tr_Ys, work.fmall)
     if do_interfaces:
         interface_forces(p, x, v, ist, f, diag, ifout, work)
+    if p.sim[S_ROAD_F] > 0.0:
+        road_friction(p.sim, v, f, diag)
+
+
+@jit(inline=True)
+def road_friction(sim, v, f, diag):
+    """An obstacle's Coulomb friction on the road (docs/model.md 8b): F = -mu m g v / sqrt(v^2 +
+    v_reg^2) on its carbody's x, its power booked as friction dissipation (diag[D_PFRIC])."""
+    c = int(sim[S_ROAD_CAR])
+    vx = v[c, CB_X]
+    fr = -sim[S_ROAD_F] * vx / math.sqrt(vx * vx + sim[S_ROAD_VREG] * sim[S_ROAD_VREG])
+    f[c, CB_X] += fr
+    diag[D_PFRIC] -= fr * vx
 
 
 @jit(inline=True)

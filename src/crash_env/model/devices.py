@@ -5,6 +5,8 @@ Run once per design (cheap, Python). Index layouts are the CP_* / AP_* constants
 
 from __future__ import annotations
 
+import bisect
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -17,6 +19,8 @@ __all__ = [
     "rigid_coupler_params",
     "steepest_slope",
     "buffers_in_series",
+    "SeriesPath",
+    "series_path",
     "tube_as_curve",
     "anti_climber_as_curve",
     "coupler_envelope_curve",
@@ -119,6 +123,116 @@ def buffers_in_series(anti_climber, buffers) -> tuple[tuple[float, float], ...]:
         out.append((f / ka + x_buf, f))
     out.append((out[-1][0] + ds, fs))
     return tuple(out)
+
+
+class SeriesPath(NamedTuple):
+    """Two crush members in series under a growing total crush (:func:`series_path`): the pair's
+    loading envelope as a curve of at most ``max_points`` points, and member a's share of it."""
+
+    curve: tuple  #: ((X, F), ...) the pair's envelope, its last segment flat (the last force held)
+    crush_a: tuple  #: member a's crush at each X of ``curve`` [m]
+
+
+def _piecewise(curve, hold: bool):
+    """F(d) of a piecewise-linear curve; beyond its last point the last force (hold) or the last
+    segment going on."""
+    xs = [float(p[0]) for p in curve]
+    fs = [float(p[1]) for p in curve]
+    k_end = (fs[-1] - fs[-2]) / (xs[-1] - xs[-2])
+
+    def f(d: float) -> float:
+        if d <= 0.0:
+            return 0.0
+        if d >= xs[-1]:
+            return fs[-1] if hold else max(fs[-1] + k_end * (d - xs[-1]), 0.0)
+        i = bisect.bisect_right(xs, d) - 1
+        return fs[i] + (fs[i + 1] - fs[i]) * (d - xs[i]) / (xs[i + 1] - xs[i])
+    return f
+
+
+def series_path(f_a, k_a: float, f_b, k_b: float, x_end: float, step: float = 1e-3,
+                max_points: int = _core.MAX_TAB_POINTS) -> SeriesPath:
+    """The loading path of two crush members in series (a massless node between them) as their
+    total crush X grows from 0 to ``x_end``: member i loads on its envelope f_i (a function of its
+    own crush, F(0) = 0) beyond its largest crush so far and unloads and reloads below it on its
+    elastic slope k_i, no tension. At each X the node's position d_a is the first root, from the
+    last one on, of F_a(d_a) = F_b(X - d_a) (so a softening member crushes while the other unloads
+    elastically: the weaker one localises). The path, sampled every ``step``, is reduced to at most
+    ``max_points`` points (Ramer-Douglas-Peucker on F, its tolerance grown until it fits; the last
+    segment made flat)."""
+    dm = [0.0, 0.0]
+    env = (f_a, f_b)
+    ks = (k_a, k_b)
+
+    def force(i: int, d: float) -> float:
+        if d >= dm[i]:
+            return env[i](d)
+        return max(0.0, env[i](dm[i]) - ks[i] * (dm[i] - d))
+
+    xs, fs, das = [0.0], [0.0], [0.0]
+    da = 0.0
+    n = int(math.ceil(x_end / step))
+    for j in range(1, n + 1):
+        X = j * step
+
+        def r(d):
+            return force(0, d) - force(1, X - d)
+        r0 = r(da)
+        if r0 != 0.0:
+            sign = 1.0 if r0 < 0.0 else -1.0  # r < 0: a too little crushed
+            h = 1e-7
+            lo = da
+            hi = da
+            while True:
+                hi = min(max(da + sign * h, 0.0), X)
+                if (r(hi) < 0.0) != (r0 < 0.0) or hi in (0.0, X):
+                    break
+                lo = hi
+                h *= 2.0
+            for _ in range(48):
+                mid = 0.5 * (lo + hi)
+                if (r(mid) < 0.0) == (r0 < 0.0):
+                    lo = mid
+                else:
+                    hi = mid
+            da = 0.5 * (lo + hi)
+        F = force(0, da)
+        dm[0] = max(dm[0], da)
+        dm[1] = max(dm[1], X - da)
+        xs.append(X)
+        fs.append(F)
+        das.append(da)
+    xs, fs, das = np.array(xs), np.array(fs), np.array(das)
+    scale = max(float(np.max(fs)), 1.0)
+    tol = 1e-4 * scale
+    while True:
+        keep = _rdp(xs, fs, tol)
+        if len(keep) <= max_points - 1:
+            break
+        tol *= 1.5
+    keep = list(keep)
+    curve = [(float(xs[i]), float(fs[i])) for i in keep]
+    crush_a = [float(das[i]) for i in keep]
+    curve.append((curve[-1][0] + 1.0, curve[-1][1]))  # the last force held
+    crush_a.append(crush_a[-1])
+    return SeriesPath(tuple(curve), tuple(crush_a))
+
+
+def _rdp(x: np.ndarray, y: np.ndarray, tol: float) -> list[int]:
+    """Indices kept by Ramer-Douglas-Peucker with the vertical distance (y units) as the error."""
+    keep = {0, len(x) - 1}
+    stack = [(0, len(x) - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j <= i + 1:
+            continue
+        t = (x[i + 1:j] - x[i]) / (x[j] - x[i])
+        err = np.abs(y[i + 1:j] - (y[i] + t * (y[j] - y[i])))
+        m = int(np.argmax(err))
+        if err[m] > tol:
+            keep.add(i + 1 + m)
+            stack += [(i, i + 1 + m), (i + 1 + m, j)]
+    return sorted(keep)
 
 
 def curve_table(curve, x_scale: float = 1.0) -> tuple[np.ndarray, int]:

@@ -75,6 +75,9 @@ class PackInfo:
     time_step: float  #: the step used [s] (fidelity "fast": its own, from the stable step)
     step_elements: tuple = ()  #: every element of the stable-step estimate (StepElement)
     regularisation: dict | None = None  #: fidelity "fast": regularisation speeds raised for its step {field: m/s}
+    #: partner 'obstacle': the heading interface's series envelope, and the cab end's share of each
+    #: approach (devices.SeriesPath; the survival-space reading of the lead car)
+    obstacle_path: object = None
 
 
 # ---- the pure builders of the design-independent part -----------------------------------------------
@@ -194,6 +197,7 @@ class _InterfacePart(NamedTuple):
     heading_cpl: np.ndarray
     mid_cpl: np.ndarray
     own: tuple = ((), ())  #: (own couplers, own car-end pairs) for the stable-step estimate (_OwnDevices)
+    obstacle_path: object = None  #: partner 'obstacle': the series envelope (devices.SeriesPath)
 
 
 class _FixedPart(NamedTuple):
@@ -427,6 +431,14 @@ def _cars_at_rest(config: Config, cars, tm, rigid: bool, nk: int, nsl: int, cont
                 free[c, dof_index(b, "x")] = 1.0
         if car.side == "standing" and config.trainsets.standing.partner == "rigid_wall":
             free[c] = 0.0  # a rigid wall's stand-in: every DOF held, its track too (docs/model.md 8b)
+        if car.side == "standing" and config.trainsets.standing.partner == "obstacle":
+            # an obstacle off the rails: one mass free in x, its stand-in's running gear and track held
+            # and its suspension not acting on it (docs/model.md 8b)
+            free[c] = 0.0
+            free[c, dof_index("cb", "x")] = 1.0
+            mass[c, dof_index("cb", "x")] = config.trainsets.standing.obstacle.mass
+            K[c] = 0.0
+            C[c] = 0.0
     return _CarsAtRest(heading, mass, free, K, C, g_all, u_ref, x_rest, ws_s, wheel_loads, vms)
 
 
@@ -524,6 +536,69 @@ def _wall(config: Config) -> bool:
     return config.trainsets.standing.partner in ("rigid_wall", "wagon")
 
 
+def _obstacle(config: Config) -> bool:
+    return config.trainsets.standing.partner == "obstacle"
+
+
+def _obstacle_face(ob) -> np.ndarray:
+    """(4, 2) CCW rectangle of an obstacle's face (y, z) [m]: its width about its lateral offset,
+    from its lower to its upper edge above the rail."""
+    y0, y1 = ob.lateral_offset - 0.5 * ob.width, ob.lateral_offset + 0.5 * ob.width
+    return np.array([[y0, ob.face_bottom], [y1, ob.face_bottom], [y1, ob.face_top], [y0, ob.face_top]])
+
+
+def obstacle_series(config: Config, zone, ce) -> tuple[_devices.SeriesPath, float, float]:
+    """The moving unit's cab crush zone ``zone`` (one end, its sections aligned: Eq. 10 at the
+    impact speed, or its own curve) in series with the obstacle's curve (docs/model.md 8b): the
+    pair's envelope and the cab's share (:func:`crash_env.model.devices.series_path`), and the
+    pair's elastic slope (the cab's K_el and the obstacle's unloading stiffness in series), and the
+    cab's K_el."""
+    ob = config.trainsets.standing.obstacle
+    p = ce.params
+    area = float(p[_dev.EP_AREF])
+    cy, cz = (float(v) for v in _ends._geo.polygon_centroid(ce.section, ce.section.shape[0])[1:])
+    tau = _ends.shape_coefficient(ce.section, (cy, cz))
+    r = _dev.velocity_ratio(max(config.scenario.impact_speed, 1e-9))
+    lam = p[_dev.EP_LAMBDA_STATIC] * _dev.xi_lambda_velocity(r)
+    nu = p[_dev.EP_NU]
+    k_cab = float(lam * p[_dev.EP_GAMMA] * math.pi * p[_dev.EP_E] / (2.0 * (1.0 - nu * nu)) * area / tau)
+    if zone.curve is not None:
+        f_cab = _devices._piecewise(zone.curve, hold=False)
+        k_cab = max(k_cab, _devices.steepest_slope(zone.curve))
+        reach = zone.curve[-1][0]
+    else:
+        eta = min(p[_dev.EP_ETA_STATIC] * _dev.xi_eta_velocity(r), p[_dev.EP_ETA_MAX])
+        f_cab = _eq10_envelope(k_cab, float(p[_dev.EP_PMAX]), float(eta), float(p[_dev.EP_LTR]), zone.length,
+                               zone.survival_stiffness)
+        reach = zone.length
+    f_ob = _devices._piecewise(ob.curve, hold=True)
+    k_ob = ob.unloading_stiffness
+    path = _devices.series_path(f_cab, k_cab, f_ob, k_ob, reach + ob.curve[-1][0] + _OBSTACLE_REACH, step=2e-3)
+    return path, k_cab * k_ob / (k_cab + k_ob), k_cab
+
+
+def _eq10_envelope(k, ppk, eta, ltr, zone, ks):
+    """One end's Eq. 10 envelope F(x) (core.devices._car_end_envelope, in Python)."""
+    xt1 = ppk / k
+
+    def f(x: float) -> float:
+        if x <= 0.0:
+            return 0.0
+        fs = ks * (x - zone) if x > zone else 0.0
+        if x <= xt1:
+            return k * x + fs
+        if x <= xt1 + ltr:
+            sv = (x - xt1) / ltr
+            return ppk - (1.0 - eta) * ppk * sv * sv * (3.0 - 2.0 * sv) + fs
+        return eta * ppk + fs
+    return f
+
+
+#: how far past the two members' tabulated reaches the series envelope is traced [m] (beyond it the
+#: last force is held: the obstacle's last force [assumption], below the cab's survival rise)
+_OBSTACLE_REACH = 1.0
+
+
 def _wall_section(sec: np.ndarray) -> np.ndarray:
     """(4, 2) CCW rectangle of a rigid wall's plane around an end's section ``sec`` (y, z)."""
     y0, z0 = sec[:, 0].min() - _WALL_EXTENT, max(sec[:, 1].min() - _WALL_EXTENT, 0.0)
@@ -558,9 +633,11 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
     mid_cpl = _devices.coupler_params(dev.intermediate_coupler)
     own = _OwnDevices(config, heading_cpl, mid_cpl, cab_if, mid_if)
     p_now = np.zeros((ni, 3, 2, 3))
+    obstacle_path = None
     imperfection = np.random.default_rng(dev.intermediate_coupler.instability.imperfection_seed)
     for k, itf in enumerate(layout.interfaces):
         wall = itf.kind == "heading" and _wall(config)
+        obstacle = itf.kind == "heading" and _obstacle(config)
         buffers = config.trainsets.standing.buffers
         if_cars[k] = (itf.car_a, itf.car_b)
         if_kind[k] = 0 if itf.kind == "heading" else 1
@@ -582,6 +659,9 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
                 h_ac = ends[0].anti_climber.height  # a plane: no vertical offset to the unit's face at t = 0
                 if buffers is None:  # a rigid wall: one plane, where its coupler head stands
                     xf = xe + math.copysign(cpl.length, xe)
+            if obstacle and e == 1:  # the obstacle's face: the initial gap ahead of the unit's end plane
+                h_ac = ends[0].anti_climber.height
+                xf = (p_now[k, _L.PT_END, 0, 0] + config.scenario.initial_gap - car.cg_x) / car.heading
             pts = ((xp, 0.0, cpl.height - h_cg), (xf, 0.0, h_ac - h_cg), (xf, 0.0, sec_cz - h_cg))
             for kind, r in enumerate(pts):
                 if_r[k, kind, e] = r
@@ -605,6 +685,8 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
                     gap -= buffers.stroke
             else:
                 gap = d_face - (2.0 * ac_a.protrusion if same else ac_a.protrusion + ac_b.protrusion)
+            if obstacle:  # the unit's anti-climber does not meet the obstacle [assumption]: out of reach
+                gap = _WALL_EXTENT
             if gap < 0:
                 raise ValueError(f"anti-climber faces overlap at t = 0 (gap {gap:.3f} m)")
             ac = _devices.anti_climber_params(ac_a, gap)
@@ -629,9 +711,13 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
                 curve = _devices.buffers_in_series(ac_a, buffers)
                 dev_tab[k, _L.TB_AC], dev_tab_n[k, _L.TB_AC] = _devices.curve_table(curve)
                 ac_par[k, _dev.AP_KA] = _devices.steepest_slope(curve)  # unloading: the series pair's elastic slope
-            if wall:  # the wall's side of the coupler pair: a linear spring far stiffer than the coupler
+            if wall or obstacle:  # the wall's side of the coupler pair: a linear spring far stiffer than the coupler
                 cpl_par[k, 1] = _devices.rigid_coupler_params(cpl_par[k, 0], _WALL_STIFFNESS_RATIO)
                 dev_tab_n[k, _L.TB_CPL_B] = 0
+            if obstacle:  # the unit's coupler does not meet the obstacle [assumption, as the secondary
+                # source's "coupler omitted"]: the pair is packed pressed far past its travel, so it shears
+                # off at the first evaluation, before any step, doing no work and storing nothing
+                if_rest[k, _L.R_COUPLER] = dist + _WALL_EXTENT
         else:
             if_rest[k, _L.R_COUPLER] = dist
             cpl_par[k, 0] = own.coupler(ends[0].coupler, heading=False)  # one device (Config's rule: equal ends)
@@ -665,8 +751,21 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
                 ce_par[k, _dev.EP_DAMP] = 2.0 * config.car_ends.contact_damping_ratio * math.sqrt(masses[0])
             ce_poly[k, 1, :4] = _wall_section(sec)
             ce_nv[k, 1] = 4
+        if obstacle:  # the obstacle's law in series with the unit's cab zone, on the face's overlap
+            path, k_pair, k_cab = obstacle_series(config, ends[0].crush_zone, ce)
+            dev_tab[k, _L.TB_END], dev_tab_n[k, _L.TB_END] = _devices.curve_table(path.curve)
+            # Eq. 10's K_el (aligned, at the impact speed) brought to the pair's elastic slope
+            ce_par[k, _dev.EP_LAMBDA_STATIC] *= k_pair / k_cab
+            zone = ends[0].crush_zone
+            ce_par[k, _dev.EP_ZONE] = zone.length
+            ce_par[k, _dev.EP_KSURV] = zone.survival_stiffness
+            ce_par[k, _dev.EP_DAMP] = _ends.contact_damping(config.car_ends.contact_damping_ratio, masses[0],
+                                                            config.trainsets.standing.obstacle.mass)
+            ce_poly[k, 1, :4] = _obstacle_face(config.trainsets.standing.obstacle)
+            ce_nv[k, 1] = 4
+            obstacle_path = path
     return _InterfacePart(if_cars, if_kind, if_r, if_p0, if_rest, cpl_par, ac_par, ce_par, ce_poly, ce_nv,
-                          dev_tab, dev_tab_n, cab_if, mid_if, heading_cpl, mid_cpl, own.extra_elements())
+                          dev_tab, dev_tab_n, cab_if, mid_if, heading_cpl, mid_cpl, own.extra_elements(), obstacle_path)
 
 
 def _own_anti_climbers(config: Config, layout) -> list:
@@ -755,6 +854,11 @@ def _pack_settings(config: Config, fx: _FixedPart, layout, st: _StaticStart,
     # body trips the runaway check (the x DOFs carry every body's mass)
     sim[_L.S_KE_CAP] = (DIVERGED_ENERGY * ke0
                         + GRAVITY * RUNAWAY_DISPLACEMENT * float(np.sum(rest.mass[:, _L.DOF_X:_L.DOF_Y])))
+    if _obstacle(config) and config.trainsets.standing.obstacle.road_friction > 0.0:
+        ob = config.trainsets.standing.obstacle
+        sim[_L.S_ROAD_F] = ob.road_friction * ob.mass * GRAVITY
+        sim[_L.S_ROAD_CAR] = float(next(i for i, c in enumerate(cars) if c.side == "standing"))
+        sim[_L.S_ROAD_VREG] = ob.friction_regularisation_speed
     veh_cols, veh_ncols = fx.veh_cols
     packed = Packed(
         heading=rest.heading, mass=rest.mass, free=rest.free, K=rest.K, C=rest.C, veh_cols=veh_cols,
@@ -774,7 +878,7 @@ def _pack_settings(config: Config, fx: _FixedPart, layout, st: _StaticStart,
         n_modes=nk, n_sleepers=nsl, n_state=ns, x0=st.x0, v0=st.v0, wheel_loads=rest.wheel_loads,
         initial_kinetic=ke0, stable_step=h_stable, stiffest=stiffest, flange_height=float(flange),
         n_steps=n_steps, out_every=out_every, time_step=dt, step_elements=tuple(elements),
-        regularisation=regularisation,
+        regularisation=regularisation, obstacle_path=itf.obstacle_path,
     )
     return packed, info
 
