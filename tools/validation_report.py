@@ -801,20 +801,21 @@ def _en15227_section(rows) -> list[str]:
     s2 = [r for r in rows if en15227_scenario(r["case"]) == 2]
     out += _en15227_scenario1(s1) if s1 else [_t("en15227.s1_head"), "", _t("not_run", study="en15227"), ""]
     out += _en15227_scenario2(s2)
-    out += [_t("en15227.s3"), ""]
+    out += _en15227_scenario3([r for r in rows if en15227_scenario(r["case"]) == 3])
     return out
 
 
 _CRITERIA = ("override", "derailment", "survival_space", "deceleration")
 
 
-def _en15227_scenario2(rows) -> list[str]:
-    """Scenario 2 (the wagon): per case the result's verdict per criterion (value, limit, where:
-    the vehicle or interface), then the vehicles against the TCSS limits."""
-    out = [_t("en15227.s2_head"), ""]
+def _en15227_scenario2(rows, s: str = "s2") -> list[str]:
+    """Scenario 2 (the wagon; ``s`` "s3": scenario 3, the obstacle): per case the result's verdict
+    per criterion (value, limit, where: the vehicle or interface), then the vehicles against the
+    TCSS limits."""
+    out = [_t(f"en15227.{s}_head"), ""]
     if not rows:
-        return out + [_t("en15227.s2_not_run"), ""]
-    out += [_t("en15227.s2_intro", note=rows[0].get("note") or ""), "", _t("en15227.s2_table")]
+        return out + [_t(f"en15227.{s}_not_run"), ""]
+    out += [_t(f"en15227.{s}_intro", note=rows[0].get("note") or ""), "", _t("en15227.s2_table")]
     assessed = [(r, en15227_assessment(r)) for r in rows]
     for r, a in assessed:
         verdicts = json.loads(r.get("verdicts") or "{}")
@@ -829,6 +830,11 @@ def _en15227_scenario2(rows) -> list[str]:
     out.append("")
     out += _en15227_vehicles(assessed)
     return out
+
+
+def _en15227_scenario3(rows) -> list[str]:
+    """Scenario 3 (the obstacle): as scenario 2; override is reported within the moving unit only."""
+    return _en15227_scenario2(rows, "s3")
 
 
 def _en15227_vehicles(assessed) -> list[str]:

@@ -296,7 +296,8 @@ def test_en15227_cases_and_identical_units(paper_config):
         (hc.length + hc.pivot_setback) * hc.collapse_tube.force)
     for c in cases:
         assert c.overrides[c.parameter] == c.value
-        assert c.overrides["scenario.impact_speed"] == 10.0  # 36 km/h
+        # 36 km/h; scenario 3 at 110 km/h
+        assert c.overrides["scenario.impact_speed"] == (110 / 3.6 if en15227_scenario(c.key) == 3 else 10.0)
         assert c.overrides["scenario.carbody_pitch"] == 0.0 and c.overrides["scenario.carbody_yaw"] == 0.0
         assert c.mode == ""  # the config's own overload mode
     odd = load_config(paper_config, {"trainsets.standing.cars.1.type": "cab_car"})
@@ -311,9 +312,13 @@ def test_en15227_study_runs_and_is_assessed(tmp_path, capsys):
     assert cli.main(["study", "en15227", "--config", str(REDUCED), "--out", str(tmp_path), "--quiet"]) == 0
     rows = read_csv(tmp_path / "en15227.csv")
     assert [r["case"] for r in rows] == ["en15227/0/", "en15227/40/", "en15227/40/friction/", "en15227/40/centring/",
-                                        "en15227/40/nocarrier/", "en15227/wagon/0/"]
+                                        "en15227/40/nocarrier/", "en15227/wagon/0/", "en15227/obstacle/0/"]
     for r in rows:
         a = en15227_assessment(r)
+        if r["case"].startswith("en15227/obstacle/"):  # the obstacle is no vehicle; override within the unit
+            assert [v["name"] for v in a["vehicles"]] == ["moving A1"]
+            assert a["passed"] == (all(a["verdicts"].values()) and all(x["ok"] for x in a["vehicles"]))
+            continue
         wagon = r["case"].startswith("en15227/wagon/")
         assert [v["name"] for v in a["vehicles"]] == ["moving A1", "standing wagon" if wagon else "standing A1"]
         assert r["tcss_both"] == pytest.approx(r["tcss"])  # the config sums both trainsets
@@ -333,4 +338,6 @@ def test_en15227_study_runs_and_is_assessed(tmp_path, capsys):
     text = render(tmp_path)
     assert "## 6. EN 15227 scenarios" in text and "### Scenario 1" in text and "36 km/h, 40 mm offset" in text
     s2 = text[text.index("### Scenario 2"):text.index("### Scenario 3")]
+    s3 = text[text.index("### Scenario 3"):text.index("## 7.")]
+    assert "| survival space |" in s3 and "does not apply" in s3 and "standing obstacle" not in s3
     assert "secondary source" in s2 and s2.count("| scenario 2: 80 t wagon, 36 km/h |") == 4  # one row per criterion

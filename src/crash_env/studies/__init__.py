@@ -18,10 +18,10 @@ unless ``modes`` says otherwise):
   of travel, x forward, z up);
 - ``anticlimber``: heading anti-climber steady force 1000 ... 1800 kN in steps of 200;
 - ``all``: the five above;
-- ``en15227``: EN 15227 scenarios 1 and 2 (not a paper study): the config's identical trainsets at
-  36 km/h, with the 40 mm vertical offset (moving carbodies raised) and without, and the moving unit
-  against the 80 t wagon with side buffers (``crash_env.config.partners``, values of a secondary
-  source) at 36 km/h (:func:`en15227_scenario` tells a case's scenario by its key); each vehicle's
+- ``en15227``: EN 15227 scenarios 1 to 3 (not a paper study): the config's identical trainsets at
+  36 km/h, with the 40 mm vertical offset (moving carbodies raised) and without, the moving unit
+  against the 80 t wagon with side buffers at 36 km/h, and against the 15 t deformable obstacle at
+  110 km/h (``crash_env.config.partners``, values of a secondary source) (:func:`en15227_scenario` tells a case's scenario by its key); each vehicle's
   wheel lift, crush and 30 ms acceleration against the limits, and override at the heading
   interface and the other EN 15227 verdicts of the result, pass or fail (:func:`en15227_assessment`);
 - ``sensitivity``: the open parameters (docs/model.md "open" items, ``[assumption]`` values of
@@ -53,8 +53,8 @@ from __future__ import annotations
 
 from ..metrics import FAILURE_TCSS
 from .analysis import en15227_assessment, sensitivity_ranking
-from .cases import (EN15227_OFFSETS, EN15227_SPEED, EN15227_WAGON_NOTE, MODES, PAPER_STUDIES, PAPER_TABLE4, SENSITIVITY,
-                    SENSITIVITY_DIAGNOSTICS, STUDIES, Case, Study, StudyError, en15227_scenario, study_cases,
+from .cases import (EN15227_OBSTACLE_NOTE, EN15227_OBSTACLE_SPEED, EN15227_OFFSETS, EN15227_SPEED,
+                    EN15227_WAGON_NOTE, MODES, PAPER_STUDIES, PAPER_TABLE4, SENSITIVITY, SENSITIVITY_DIAGNOSTICS, STUDIES, Case, Study, StudyError, en15227_scenario, study_cases,
                     study_names)
 from .figures import plot_study
 from .queue import run_study
@@ -64,7 +64,8 @@ from .rows import (CSV_COLUMNS, FINGERPRINTED, TCSS_TERMS, case_row, config_hash
 
 __all__ = ["Case", "Study", "STUDIES", "PAPER_STUDIES", "SENSITIVITY", "SENSITIVITY_DIAGNOSTICS", "MODES",
            "study_names", "study_cases", "run_study", "read_csv", "write_csv", "plot_study", "case_row",
-           "CSV_COLUMNS", "StudyError", "EN15227_SPEED", "EN15227_OFFSETS", "EN15227_WAGON_NOTE", "en15227_scenario",
+           "CSV_COLUMNS", "StudyError", "EN15227_SPEED", "EN15227_OFFSETS", "EN15227_WAGON_NOTE",
+           "EN15227_OBSTACLE_SPEED", "EN15227_OBSTACLE_NOTE", "en15227_scenario",
            "en15227_assessment", "TCSS_TERMS",
            "sensitivity_ranking", "FAILURE_TCSS", "PAPER_TABLE4", "config_hash", "model_fingerprint",
            "FINGERPRINTED", "study_key", "run_uncertainty_study", "UNCERTAINTY_OUTPUTS", "STAGES"]

@@ -8,6 +8,7 @@ import json
 import math
 from typing import Any, Mapping, Sequence
 
+from .cases import en15227_scenario
 from .rows import TCSS_TERMS
 
 __all__ = ["en15227_assessment", "sensitivity_ranking"]
@@ -17,8 +18,11 @@ def en15227_assessment(row: Mapping) -> dict:
     """Pass or fail of one en15227 row (CSV or :func:`case_row`): each vehicle's wheel lift,
     crush and 30 ms acceleration against the row's limits (the TCSS's readings), and the
     result's own EN 15227 verdicts (``SimResult.verdicts``: derailment, override, survival space,
-    deceleration). A run that ended without a TCSS for another reason (diverged, ...) fails."""
+    deceleration). A run that ended without a TCSS for another reason (diverged, ...) fails.
+    Scenario 3's obstacle is no vehicle: only the moving unit's are checked."""
     vehicles = json.loads(row.get("vehicles") or "[]")
+    if en15227_scenario(row.get("case") or "") == 3:  # the obstacle is no vehicle (docs/model.md 8b)
+        vehicles = [v for v in vehicles if v.get("side") == "moving"]
     lim = (row.get("wheel_lift_limit_m"), row.get("crush_limit_m"), row.get("acceleration_limit_m_s2"))
     checks = []
     for v in vehicles:

@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
 __all__ = ["Case", "Study", "StudyError", "MODES", "PAPER_TABLE4", "SENSITIVITY", "SENSITIVITY_DIAGNOSTICS",
-           "EN15227_SPEED", "EN15227_OFFSETS", "EN15227_WAGON_NOTE", "en15227_scenario", "STUDIES", "PAPER_STUDIES", "study_names", "study_cases"]
+           "EN15227_SPEED", "EN15227_OFFSETS", "EN15227_WAGON_NOTE", "EN15227_OBSTACLE_SPEED",
+           "EN15227_OBSTACLE_NOTE", "en15227_scenario", "STUDIES", "PAPER_STUDIES", "study_names", "study_cases"]
 
 MODES = ("instability", "shear")
 _MODE_KEY = "devices.intermediate_coupler.overload"
@@ -202,7 +203,7 @@ def _same_trainsets(base) -> bool:
 
 
 def _en15227(base, modes) -> list[Case]:
-    from ..config.partners import wagon_overrides
+    from ..config.partners import obstacle_overrides, wagon_overrides
 
     if not _same_trainsets(base):
         raise StudyError("study en15227: trainsets.moving.cars and trainsets.standing.cars differ (types or "
@@ -241,7 +242,24 @@ def _en15227(base, modes) -> list[Case]:
               "trainsets.standing.partner": "wagon"}  # (already the block's) the case's parameter, by name
         out.append(Case("en15227", f"en15227/wagon/0/{mode}", mode, "trainsets.standing.partner", "wagon",
                         "scenario 2: 80 t wagon, 36 km/h", ov, 0.0, note=EN15227_WAGON_NOTE))
+        # scenario 3: the unit against the 15 t deformable obstacle at 110 km/h, level (config.partners)
+        v3 = EN15227_OBSTACLE_SPEED
+        ov = {"scenario.impact_speed": v3, "track.max_impact_speed": max(v3, base.track.max_impact_speed),
+              "scenario.carbody_raise": 0.0, "scenario.carbody_pitch": 0.0, "scenario.carbody_yaw": 0.0,
+              **_mode_overrides(mode), **obstacle_overrides(base),
+              "trainsets.standing.partner": "obstacle"}  # (already the block's) the case's parameter, by name
+        out.append(Case("en15227", f"en15227/obstacle/0/{mode}", mode, "trainsets.standing.partner", "obstacle",
+                        "scenario 3: 15 t obstacle, 110 km/h", ov, 0.0, note=EN15227_OBSTACLE_NOTE))
     return out
+
+
+#: EN 15227 scenario 3: the unit at 110 km/h against the deformable obstacle [m/s]
+EN15227_OBSTACLE_SPEED = 110.0 / 3.6
+#: where the scenario 3 obstacle's values come from (the case's note, the report's tag)
+EN15227_OBSTACLE_NOTE = ("secondary source: railway-impact-simulator data/en15227 (MIT, copied in data/en15227): "
+                         "15 t, 4.5 MN at 0.7 m then 3.0 MN at 1.5 m, road friction 0.2, coupler omitted; its face "
+                         "(0.5-2.5 m high, 3.0 m wide, centred), unloading slope and the last force held "
+                         "[assumption] (crash_env.config.partners)")
 
 
 #: where the scenario 2 wagon's values come from (the case's note, the report's tag)
@@ -251,8 +269,8 @@ EN15227_WAGON_NOTE = ("secondary source: railway-impact-simulator data/en15227 (
 
 
 def en15227_scenario(key: str) -> int:
-    """The EN 15227 scenario (1 or 2) of an en15227 case key."""
-    return 2 if key.startswith("en15227/wagon/") else 1
+    """The EN 15227 scenario (1, 2 or 3) of an en15227 case key."""
+    return 2 if key.startswith("en15227/wagon/") else 3 if key.startswith("en15227/obstacle/") else 1
 
 
 STUDIES: dict[str, Study] = {s.name: s for s in (
