@@ -819,7 +819,8 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
                 "survival_space_limit_m": vd.survival_space_limit, "deceleration_limit_m_s2": vd.deceleration_limit,
                 "time_step_s": info.time_step, "method": config.integration.method,
                 "fidelity": config.integration.fidelity,
-                "stable_step_s": info.stable_step, "stiffest_element": info.stiffest}
+                "stable_step_s": info.stable_step, "stiffest_element": info.stiffest,
+                "partner": config.trainsets.standing.partner}
     return SimResult(status=status, message=_MESSAGES[status], tcss=tcss, vehicles=tuple(vehicles),
                      energy=energy, history=history, settings=settings,
                      end_time=steps * info.time_step, steps=steps, wall_time=wall,

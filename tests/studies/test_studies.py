@@ -318,6 +318,8 @@ def test_en15227_study_runs_and_is_assessed(tmp_path, capsys):
         if r["case"].startswith("en15227/obstacle/"):  # the obstacle is no vehicle; override within the unit
             assert [v["name"] for v in a["vehicles"]] == ["moving A1"]
             assert a["passed"] == (all(a["verdicts"].values()) and all(x["ok"] for x in a["vehicles"]))
+            # no TCSS reading sums the obstacle's VSS: both trainsets' reading is the unit's
+            assert r["tcss_both"] == pytest.approx(r["tcss"]) and r["tcss_both"] == pytest.approx(r["tcss_moving"])
             continue
         wagon = r["case"].startswith("en15227/wagon/")
         assert [v["name"] for v in a["vehicles"]] == ["moving A1", "standing wagon" if wagon else "standing A1"]

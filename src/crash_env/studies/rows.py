@@ -77,7 +77,9 @@ def case_row(case: Case, result, config_name: str, config_hash: str, *,
     if result.tcss is not None:
         row["tcss"] = _f(result.tcss)
         # both readings of tcss.vehicles side by side (the config's own is ``tcss``)
-        row["tcss_both"] = _f(train_collision_state_score([v.vss for v in result.vehicles]))
+        # (an obstacle is no vehicle: partner 'obstacle' leaves its standing body out of both)
+        vehicles = [v for v in result.vehicles if v.side == "moving" or result.settings.get("partner") != "obstacle"]
+        row["tcss_both"] = _f(train_collision_state_score([v.vss for v in vehicles]))
         row["tcss_moving"] = _f(train_collision_state_score([v.vss for v in result.vehicles if v.side == "moving"]))
         for j, (k, _) in enumerate(TCSS_TERMS):
             row[k] = _f(_tcss_term(summed, j))
