@@ -39,9 +39,9 @@ def test_the_bootstrap_is_stratified_by_task():
 def test_stratified_interval_against_a_numpy_bootstrap():
     rng = np.random.default_rng(3)
     data = {"a": rng.normal(0, 1, 10), "b": rng.normal(2, 0.5, 10)}
-    boot = np.random.default_rng(4)
-    iqms = [st.trim_mean(np.concatenate([v[boot.integers(0, len(v), len(v))] for v in data.values()]), 0.25)
-            for _ in range(20000)]
+    boot = np.random.default_rng(4)  # 20000 resamples, each the runs of every task drawn within that task
+    pooled = np.concatenate([v[boot.integers(0, len(v), (20000, len(v)))] for v in data.values()], axis=1)
+    iqms = st.trim_mean(pooled, 0.25, axis=1)
     lo, hi = stats.iqm_interval(data, n_resamples=20000)
     assert lo == pytest.approx(np.percentile(iqms, 2.5), abs=0.03)
     assert hi == pytest.approx(np.percentile(iqms, 97.5), abs=0.03)
