@@ -1,12 +1,21 @@
 """The agent scripts end to end on tiny budgets (configs/tiny.yaml: one cab car per trainset,
-0.1 s), run as a user runs them, plus their refusal of bad flags before anything simulates."""
+0.1 s), plus their refusal of bad flags before anything simulates. The scripts run in this
+process (``main(argv)``, with the exit status and the output a ``python -m`` run gives); one call
+of each script runs as a user runs it, ``python -m agents.<module>`` in another interpreter
+(``script``), so the entry points are checked too without paying an interpreter and its imports
+for every call."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import importlib
+import io
 import json
+import os
 import subprocess
 import sys
+import traceback
 from pathlib import Path
 
 import pytest
@@ -15,13 +24,41 @@ ROOT = Path(__file__).resolve().parents[2]
 SETS = ["--config", "tiny"]
 
 
-def run(module: str, *args: str, ok: bool = True, timeout: int = 300) -> subprocess.CompletedProcess:
-    """``python -m agents.<module> args`` from the repository root."""
+def script(module: str, *args: str, ok: bool = True, timeout: int = 300) -> subprocess.CompletedProcess:
+    """``python -m agents.<module> args`` from the repository root, in another interpreter."""
     out = subprocess.run([sys.executable, "-m", f"agents.{module}", *args], capture_output=True, text=True,
                          cwd=ROOT, timeout=timeout)
     if ok:
         assert out.returncode == 0, out.stderr[-3000:]
     return out
+
+
+def run(module: str, *args: str, ok: bool = True) -> subprocess.CompletedProcess:
+    """``agents.<module>.main(args)`` in this process from the repository root, its output captured:
+    the exit status as the interpreter makes it of what main returns or raises (SystemExit's code,
+    its message on stderr with status 1; an uncaught exception's traceback on stderr, status 1)."""
+    out, err = io.StringIO(), io.StringIO()
+    cwd = os.getcwd()
+    os.chdir(ROOT)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = importlib.import_module(f"agents.{module}").main(list(args))
+            except SystemExit as exc:
+                code = exc.code
+                if code is not None and not isinstance(code, int):
+                    print(code, file=sys.stderr)
+                    code = 1
+            except Exception:
+                traceback.print_exc()
+                code = 1
+    finally:
+        os.chdir(cwd)
+    res = subprocess.CompletedProcess(["python", "-m", f"agents.{module}", *args], code or 0, out.getvalue(),
+                                      err.getvalue())
+    if ok:
+        assert res.returncode == 0, res.stderr[-3000:]
+    return res
 
 
 def complete_rows(path: Path) -> list[dict]:
@@ -103,21 +140,22 @@ def test_evaluate_equal_budgets(tmp_path):
 
 @pytest.mark.slow
 def test_bad_flags_are_refused_before_any_simulation(tmp_path):
-    r = run("optuna_search", "--sampler", "tpee", "--n-trials", "0", "--out", str(tmp_path), ok=False)
+    r = script("optuna_search", "--sampler", "tpee", "--n-trials", "0", "--out", str(tmp_path), ok=False)
     assert r.returncode == 2
     assert "--sampler 'tpee': must be one of" in r.stderr and "--n-trials 0: must be >= 1" in r.stderr
     r = run("optuna_search", "--space", "tabel4", "--out", str(tmp_path / "x"), ok=False)
     assert r.returncode != 0 and "did you mean 'table4'" in r.stderr
-    r = run("train_sb3", str(ROOT / "configs" / "agents" / "ppo.yaml"), "--set", "hyperparameters.learnin_rate=1e-3",
+    r = script("train_sb3", str(ROOT / "configs" / "agents" / "ppo.yaml"), "--set", "hyperparameters.learnin_rate=1e-3",
             "--set", "training.n_env=2", ok=False)
     assert r.returncode != 0
     assert "hyperparameters.learnin_rate: not a PPO argument; did you mean 'learning_rate'?" in r.stderr
     assert "training.n_env: unknown key; did you mean 'n_envs'?" in r.stderr
-    r = run("evaluate", "--methods", "random", "dqn", "--budget", "1", ok=False)
+    r = script("evaluate", "--methods", "random", "dqn", "--budget", "1", ok=False)
     assert r.returncode == 2 and "['dqn']: must be among" in r.stderr and "--budget 1: must be >= 2" in r.stderr
 
 
 @pytest.mark.slow
+@pytest.mark.no_kernels  # Optuna alone
 def test_analysis_extras_read_a_study(tmp_path):
     """The [analysis] pieces docs/design-search.md names work on a study's storage (no simulation needed)."""
     pytest.importorskip("pandas")

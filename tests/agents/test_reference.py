@@ -88,15 +88,17 @@ def test_batched_random_search_is_evaluate_random_bitwise():
 
 
 @pytest.mark.slow
-def test_reference_flags_are_checked_before_anything_runs():
-    def run(*args):
-        return subprocess.run([sys.executable, "-m", "agents.reference", *args], capture_output=True, text=True,
-                              cwd=ROOT, timeout=120)
-
-    r = run("--quick")
-    assert r.returncode == 2 and "--quick: give --json PATH" in r.stderr
-    r = run("--render", "--quick", "--json", "x.json")
-    assert r.returncode == 2 and "--render and --quick: give one" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "agents.evaluate", "--reference"], capture_output=True, text=True,
+def test_reference_flags_are_checked_before_anything_runs(capsys):
+    # once as a user runs it (the entry point), then in this process (agents.evaluate's entry point
+    # is tests/agents/test_agents.py's)
+    r = subprocess.run([sys.executable, "-m", "agents.reference", "--quick"], capture_output=True, text=True,
                        cwd=ROOT, timeout=120)
-    assert r.returncode == 2 and "unrecognized arguments: --reference" in r.stderr
+    assert r.returncode == 2 and "--quick: give --json PATH" in r.stderr
+    from agents import evaluate
+
+    for main, args, msg in ((reference.main, ["--render", "--quick", "--json", "x.json"],
+                             "--render and --quick: give one"),
+                            (evaluate.main, ["--reference"], "unrecognized arguments: --reference")):
+        with pytest.raises(SystemExit) as exc:
+            main(args)
+        assert exc.value.code == 2 and msg in capsys.readouterr().err
