@@ -7,7 +7,11 @@ process the controller starts beside the workers. A worker holds each test back 
 process is done, so the workers and the subprocesses the tests start (agent scripts, a second
 interpreter) load the cache instead of each compiling the same kernels at the same time. Tests
 marked ``own_kernels`` compile their own copy of the package (an install elsewhere); they run
-first and do not wait, so that their compiles overlap the session's."""
+first and do not wait, so that their compiles overlap the session's. Tests marked ``no_kernels``
+call no compiled kernel (contact geometry, statistics, Optuna alone, the report); they run next
+and do not wait either, so that the cores the session's compile leaves free do their work
+instead of idling (a test so marked that did call a kernel would compile it itself: slower,
+not wrong)."""
 
 from __future__ import annotations
 
@@ -45,6 +49,11 @@ WARM_UP = (f"import sys\n{inspect.getsource(warm_up)}\n"
            "try:\n    warm_up(sys.argv[1])\nfinally:\n    open(sys.argv[2], 'w').close()\n")
 
 
+def pytest_configure(config):
+    config.addinivalue_line("markers", "no_kernels: calls no compiled kernel (runs after the own_kernels tests, "
+                                       "beside the session's compile)")
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_sessionstart(session):
     config = session.config
@@ -70,8 +79,14 @@ def pytest_sessionfinish(session):
         os.environ.pop(READY, None)
 
 
+def _waits(item) -> bool:
+    """Whether the test waits for the session's compile (see the module's docstring)."""
+    return not (item.get_closest_marker("own_kernels") or item.get_closest_marker("no_kernels"))
+
+
 def pytest_collection_modifyitems(items):
-    items.sort(key=lambda item: item.get_closest_marker("own_kernels") is None)  # stable: the rest keep their order
+    # stable: within each group the tests keep their order
+    items.sort(key=lambda item: 0 if item.get_closest_marker("own_kernels") else 2 if _waits(item) else 1)
 
 
 _ready = False
@@ -81,7 +96,7 @@ _ready = False
 def pytest_runtest_setup(item):
     global _ready
     flag = os.environ.get(READY)
-    if _ready or not flag or item.get_closest_marker("own_kernels"):
+    if _ready or not flag or not _waits(item):
         return
     deadline = time.monotonic() + 1200.0  # past it the test goes on and compiles what it needs
     while not os.path.exists(flag) and time.monotonic() < deadline:

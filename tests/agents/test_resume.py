@@ -48,6 +48,7 @@ def test_an_interrupted_study_resumed_to_the_same_total_has_the_uninterrupted_de
         ["2", "2", "4", "4", "6", "6"]
 
 
+@pytest.mark.no_kernels  # Optuna alone
 def test_the_trial_seeded_sampler_continues_instead_of_replaying():
     """The same property on Optuna alone, for every sampler the search offers (cheap objective)."""
     import optuna

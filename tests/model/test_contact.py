@@ -1,4 +1,5 @@
-"""Trace-line contact geometry, rolling-radius difference and equivalent conicity."""
+"""Trace-line contact geometry, rolling-radius difference and equivalent conicity: NumPy, so
+every test but the table lookup's (a compiled kernel) is marked ``no_kernels`` (tests/conftest.py)."""
 
 from __future__ import annotations
 
@@ -44,6 +45,7 @@ def _brute_force_min_gap(geo, side, y, roll, yaw):
     return best
 
 
+@pytest.mark.no_kernels
 @pytest.mark.parametrize("side, y, roll, yaw", [(0, 0.003, 0.004, 0.01), (1, -0.002, -0.006, -0.015), (0, 0.0065, 0.0, 0.02)])
 def test_trace_line_equals_brute_force_minimum(s1002_uic60, side, y, roll, yaw):
     cands = C.trace_contact(s1002_uic60, side, np.array([y]), roll, yaw)[0]
@@ -54,6 +56,7 @@ def test_trace_line_equals_brute_force_minimum(s1002_uic60, side, y, roll, yaw):
     assert brute == pytest.approx(trace, abs=3e-7)
 
 
+@pytest.mark.no_kernels
 def test_centred_wheelset_is_symmetric(s1002_uic60):
     geo = s1002_uic60
     y = np.linspace(-0.01, 0.01, 41)
@@ -71,6 +74,7 @@ def test_centred_wheelset_is_symmetric(s1002_uic60):
     assert d["roll"][0] == pytest.approx(0.0, abs=1e-10)
 
 
+@pytest.mark.no_kernels
 def test_rolling_radius_difference_grows_and_jumps_at_flange_clearance(s1002_uic60, rrd):
     y, d = rrd
     dr = d["delta_r"]
@@ -107,6 +111,7 @@ def _knife_edge_rail(crown_radius=0.005, gauge_depth=0.014):
     return P.RailProfile("knife-edge", u, h, gauge_depth)
 
 
+@pytest.mark.no_kernels
 @pytest.mark.parametrize("cant", [0.0, 0.025])
 @pytest.mark.parametrize("amplitude", [0.001, 0.003, 0.006])
 def test_coned_wheels_on_knife_edge_rails_analytic_conicity(cant, amplitude):
@@ -130,6 +135,7 @@ def test_coned_wheels_on_knife_edge_rails_analytic_conicity(cant, amplitude):
     assert C.conicity_of(geo, amplitude) == pytest.approx(lam, rel=1e-6)
 
 
+@pytest.mark.no_kernels
 def test_equivalent_conicity_api(paper_config):
     import crash_env
 
@@ -139,6 +145,7 @@ def test_equivalent_conicity_api(paper_config):
         crash_env.equivalent_conicity(paper_config, amplitude=-0.001)
 
 
+@pytest.mark.no_kernels
 def test_hertz_ellipse_sphere_limit():
     # equal curvatures: circular contact a = b = (3 N R / (4 E*))^(1/3), R = 1 / (sum of curvatures)
     k = 1.0 / 0.3
@@ -150,6 +157,7 @@ def test_hertz_ellipse_sphere_limit():
     assert b == pytest.approx(expected, rel=1e-3)
 
 
+@pytest.mark.no_kernels
 def test_hertz_ellipse_area_against_quadrature():
     # independent check of the elongated case: Hertz pressure p0 sqrt(1 - x^2/a^2 - y^2/b^2)
     # must produce the surface displacement that closes the gap A x^2 + B y^2 (at the centre,
@@ -200,6 +208,7 @@ def test_table_lookup_matches_trace_line(paper_config):
     assert W.lookup_contact(t.geometry, t.grid, 0, 0.0, 0.0, beyond, v) == 1  # beyond the table: flagged
 
 
+@pytest.mark.no_kernels
 def test_plot_contact_writes_png(paper_config, tmp_path):
     from crash_env.plots.contact import plot_contact
 

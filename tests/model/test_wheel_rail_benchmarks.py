@@ -22,6 +22,8 @@ import pytest
 from crash_env.model import contact as C
 from crash_env.model import profiles as P
 
+pytestmark = pytest.mark.no_kernels  # contact geometry in NumPy (tests/conftest.py)
+
 DATA = Path(__file__).resolve().parents[1] / "data" / "wheel_rail"
 EN = DATA / "en15302"
 MB = DATA / "manchester"

@@ -260,6 +260,7 @@ def test_every_reference_check_of_the_report_names_a_test_of_the_suite():
 
 
 @pytest.mark.slow
+@pytest.mark.no_kernels  # the report and the conicity (NumPy) only
 def test_validate_command_is_a_thin_command_over_the_tool(tmp_path, capsys):
     """crash-env validate renders the same report as the tool, from a copy of the results."""
     import shutil
