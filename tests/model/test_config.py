@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 
 import pydantic
 import pytest
@@ -149,13 +147,14 @@ def test_bad_files():
     assert msg.startswith("config file 'does/not/exist.yaml' does not exist")
 
 
-def test_cli_reports_config_errors_with_exit_code_2(paper_path):
-    out = subprocess.run(
-        [sys.executable, "-m", "crash_env.cli", "modes", str(paper_path), "--set", "scenario.end_tme=1"],
-        capture_output=True, text=True)
-    assert out.returncode == 2
-    assert "did you mean 'scenario.end_time'?" in out.stderr
-    assert out.stdout == ""
+def test_cli_reports_config_errors_with_exit_code_2(paper_path, capsys):
+    # in this process (the entry point python -m crash_env.cli: tests/model/test_modal.py)
+    from crash_env import cli
+
+    assert cli.main(["modes", str(paper_path), "--set", "scenario.end_tme=1"]) == 2
+    out = capsys.readouterr()
+    assert "did you mean 'scenario.end_time'?" in out.err
+    assert out.out == ""
 
 
 def test_a_bare_name_loads_the_shipped_config_and_a_near_miss_is_named(tmp_path, monkeypatch):

@@ -56,11 +56,12 @@ def test_track_frequencies(modal):
 
 
 @pytest.mark.slow
-def test_cli_modes_prints_the_table(paper_path):
+def test_cli_modes_prints_the_table(paper_path, capsys):
     out = subprocess.run([sys.executable, "-m", "crash_env.cli", "modes", str(paper_path)],
                          capture_output=True, text=True, check=True)
     assert "car type cab_car" in out.stdout and "carbody bounce" in out.stdout
     assert "track section" in out.stdout and "vertical [Hz]" in out.stdout
-    bad = subprocess.run([sys.executable, "-m", "crash_env.cli", "modes", str(paper_path), "--track-modes", "0"],
-                         capture_output=True, text=True)
-    assert bad.returncode == 2 and "--track-modes = 0: must be >= 1" in bad.stderr
+    from crash_env import cli  # the refusal in this process: the entry point is checked above
+
+    assert cli.main(["modes", str(paper_path), "--track-modes", "0"]) == 2
+    assert "--track-modes = 0: must be >= 1" in capsys.readouterr().err

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -70,15 +68,17 @@ def test_study_writes_resumes_and_refuses_other_settings(tmp_path):
         run_robustness_study(TINY, out=out, overrides=SHORT, samples=2, seed=2, progress=False)
 
 
-def test_bad_study_input_is_refused_before_anything_runs(tmp_path):
+def test_bad_study_input_is_refused_before_anything_runs(tmp_path, capsys, monkeypatch):
     with pytest.raises(StudyError, match="samples = 1"):
         run_robustness_study(TINY, out=tmp_path, samples=1)
     with pytest.raises(StudyError, match="threads = 0"):
         run_robustness_study(TINY, out=tmp_path, threads=0)
-    p = subprocess.run([sys.executable, "-m", "crash_env.cli", "study", "robustness", "--samples", "1",
-                        "--out", str(tmp_path / "x")], capture_output=True, text=True, cwd=ROOT)
-    assert p.returncode == 2 and "--samples = 1: must be >= 2" in p.stderr
-    p = subprocess.run([sys.executable, "-m", "crash_env.cli", "study", "table4", "--samples", "8",
-                        "--out", str(tmp_path / "y")], capture_output=True, text=True, cwd=ROOT)
-    assert p.returncode == 2 and "--samples: only for study robustness" in p.stderr
+    # the command in this process (the entry point python -m crash_env.cli: tests/model/test_modal.py)
+    from crash_env import cli
+
+    monkeypatch.chdir(ROOT)
+    assert cli.main(["study", "robustness", "--samples", "1", "--out", str(tmp_path / "x")]) == 2
+    assert "--samples = 1: must be >= 2" in capsys.readouterr().err
+    assert cli.main(["study", "table4", "--samples", "8", "--out", str(tmp_path / "y")]) == 2
+    assert "--samples: only for study robustness" in capsys.readouterr().err
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
