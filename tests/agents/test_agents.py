@@ -145,7 +145,10 @@ def test_bad_flags_are_refused_before_any_simulation(tmp_path):
     assert "--sampler 'tpee': must be one of" in r.stderr and "--n-trials 0: must be >= 1" in r.stderr
     r = run("optuna_search", "--space", "tabel4", "--out", str(tmp_path / "x"), ok=False)
     assert r.returncode != 0 and "did you mean 'table4'" in r.stderr
-    r = script("train_sb3", str(ROOT / "configs" / "agents" / "ppo.yaml"), "--set", "hyperparameters.learnin_rate=1e-3",
+    # the entry point on a refusal that comes before Stable-Baselines3 and torch are imported
+    r = script("train_sb3", str(tmp_path / "nope.yaml"), ok=False)
+    assert r.returncode == 1 and f"agent settings {str(tmp_path / 'nope.yaml')!r}: no such file" in r.stderr
+    r = run("train_sb3", str(ROOT / "configs" / "agents" / "ppo.yaml"), "--set", "hyperparameters.learnin_rate=1e-3",
             "--set", "training.n_env=2", ok=False)
     assert r.returncode != 0
     assert "hyperparameters.learnin_rate: not a PPO argument; did you mean 'learning_rate'?" in r.stderr
