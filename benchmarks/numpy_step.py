@@ -416,7 +416,8 @@ def _interfaces(p, x, v, ist, f):
             appr = p.if_rest[k, 1] - (pb1[0] - pa1[0])
             sac = st[L.I_AC:L.I_AC + dv.ANTI_CLIMBER_NSTATE]
             dz = pb1[2] - pa1[2]
-            fa, stack, st[L.I_ACX] = dv.anti_climber_series(acp, sac, appr, approach, sce[dv.ES_XMAX], dz)
+            fa, stack, st[L.I_ACX] = dv.anti_climber_series(acp, p.dev_tab[k, L.TB_AC], int(p.dev_tab_n[k, L.TB_AC]),
+                                                         sac, appr, approach, sce[dv.ES_XMAX], dz)
             was = sac[dv.AS_ENGAGED]
             fi = dv.anti_climber_interlock(acp, sac, fa, dz)
             if was > 0.5 and sac[dv.AS_ENGAGED] < 0.5:
@@ -429,7 +430,8 @@ def _interfaces(p, x, v, ist, f):
         st[L.I_EX] = crush
         pn = 0.0
         if crush > -0.01 or sce[dv.ES_STARTED] > 0.5:
-            dv.car_end_contact(p.ce_par[k].tolist(), p.ce_poly[k, 0], p.ce_nv[k, 0], p.ce_poly[k, 1], p.ce_nv[k, 1],
+            dv.car_end_contact(p.ce_par[k].tolist(), p.dev_tab[k, L.TB_END], int(p.dev_tab_n[k, L.TB_END]),
+                               p.ce_poly[k, 0], p.ce_nv[k, 0], p.ce_poly[k, 1], p.ce_nv[k, 1],
                                dyo, dzo, crush, evx, vy, vz, sce, scratch, ceo)
             pn = ceo[dv.EO_P]
             pd = 0.0

@@ -230,7 +230,7 @@ def test_series_solver_reads_the_couplers_by_value_bit_for_bit(dev, paper_config
 
 
 def _full_overlap(p, s, x):
-    return cd.anti_climber_force(p, s, x, 1.0)
+    return cd.anti_climber_force(p, cd.empty_table(), 0, s, x, 1.0)
 
 
 def test_anti_climber_eq22_and_cycle_area(dev, paper_config):
@@ -241,7 +241,7 @@ def test_anti_climber_eq22_and_cycle_area(dev, paper_config):
     du = fs / ka
     # Eq. 22 on the virgin path, each branch
     for x, ref in ((0.03, 0.0), (dg + 0.5 * du, 0.5 * fs), (dg + du + 0.3, fs), (dg + du + ds + 0.01, fs + ka * 0.01)):
-        assert cd.anti_climber_force(p, md.new_anti_climber_state(), x, 1.0) == pytest.approx(ref, rel=1e-12)
+        assert cd.anti_climber_force(p, cd.empty_table(), 0, md.new_anti_climber_state(), x, 1.0) == pytest.approx(ref, rel=1e-12)
     d = dg + du + 0.3
     x = _path([0.0, d, 0.1, d, 0.2])
     f = _drive(_full_overlap, p, s, x)
@@ -283,10 +283,10 @@ def test_anti_climber_window_and_bottom(dev, paper_config):
     assert cd.anti_climber_in_window(p, -0.999 * ac.plate_height)
     assert not cd.anti_climber_in_window(p, ac.plate_height)  # plates no longer overlap: no load
     assert not cd.anti_climber_in_window(p, -1.2 * ac.plate_height)
-    xb = cd.anti_climber_bottom(p)
+    xb = cd.anti_climber_bottom(p, cd.empty_table(), 0)
     assert xb == pytest.approx(p[cd.AP_DG] + ac.steady_force / ac.contact_stiffness + ac.stroke)
     s = md.new_anti_climber_state()
-    assert cd.anti_climber_force(p, s, xb - 1e-9, 1.0) == pytest.approx(ac.steady_force)  # end of the plateau
+    assert cd.anti_climber_force(p, cd.empty_table(), 0, s, xb - 1e-9, 1.0) == pytest.approx(ac.steady_force)  # end of the plateau
 
 
 def test_anti_climber_force_and_energy_follow_the_overlap(dev, paper_config):
@@ -299,11 +299,11 @@ def test_anti_climber_force_and_energy_follow_the_overlap(dev, paper_config):
     assert cd.anti_climber_overlap(p, 0.1 * H) == pytest.approx(0.9)
     assert cd.anti_climber_overlap(p, -0.75 * H) == pytest.approx(0.25)
     assert cd.anti_climber_overlap(p, 1.1 * H) == 0.0
-    xb = cd.anti_climber_bottom(p)
+    xb = cd.anti_climber_bottom(p, cd.empty_table(), 0)
     x = _path([0.0, 0.8 * xb, 0.6 * xb, 0.9 * xb])
     s_full, s_part = md.new_anti_climber_state(), md.new_anti_climber_state()
     f_full = _drive(_full_overlap, p, s_full, x)
-    f_part = _drive(lambda p, s, xi: cd.anti_climber_force(p, s, xi, 0.4), p, s_part, x)
+    f_part = _drive(lambda p, s, xi: cd.anti_climber_force(p, cd.empty_table(), 0, s, xi, 0.4), p, s_part, x)
     assert np.allclose(f_part, 0.4 * f_full, rtol=1e-12, atol=0.0)
     a_full, e_full = cd.anti_climber_energy(p, s_full, x[-1])
     a_part, e_part = cd.anti_climber_energy(p, s_part, x[-1])
@@ -311,9 +311,9 @@ def test_anti_climber_force_and_energy_follow_the_overlap(dev, paper_config):
     assert a_part + e_part == pytest.approx(_work(x, f_part), rel=1e-4)  # work = absorbed + stored
     # the dz passed to the series device sets the overlap
     s = md.new_anti_climber_state()
-    f, _, _ = cd.anti_climber_series(p, s, 0.9 * xb, -1.0, 0.0, 0.5 * H)
+    f, _, _ = cd.anti_climber_series(p, cd.empty_table(), 0, s, 0.9 * xb, -1.0, 0.0, 0.5 * H)
     s1 = md.new_anti_climber_state()
-    f1, _, _ = cd.anti_climber_series(p, s1, 0.9 * xb, -1.0, 0.0, 0.0)
+    f1, _, _ = cd.anti_climber_series(p, cd.empty_table(), 0, s1, 0.9 * xb, -1.0, 0.0, 0.0)
     assert f == pytest.approx(0.5 * f1, rel=1e-12)
 
 
@@ -355,13 +355,13 @@ def test_anti_climber_in_series_with_the_crush_zone(dev, paper_config):
     less the crush zone's deformation, never beyond its bottom (then it pushes the crush zone)."""
     ac = paper_config.devices.anti_climber
     p = dev.anti_climber
-    xb = cd.anti_climber_bottom(p)
+    xb = cd.anti_climber_bottom(p, cd.empty_table(), 0)
     s = md.new_anti_climber_state()
-    f, stack, xac = cd.anti_climber_series(p, s, xb + 0.2, -0.5, 0.0, 1.1 * ac.plate_height)
+    f, stack, xac = cd.anti_climber_series(p, cd.empty_table(), 0, s, xb + 0.2, -0.5, 0.0, 1.1 * ac.plate_height)
     assert f == 0.0 and stack < -1e299  # plates apart
-    f, stack, xac = cd.anti_climber_series(p, s, xb + 0.2, -0.5, 0.0, 0.0)
+    f, stack, xac = cd.anti_climber_series(p, cd.empty_table(), 0, s, xb + 0.2, -0.5, 0.0, 0.0)
     assert (f, stack, xac) == (pytest.approx(ac.steady_force), pytest.approx(0.2), xb)  # solid block
     # the faces part 0.1 m after the crush zone kept 0.11 m: the pair unloads elastically by 0.01 m
-    f, stack, xac = cd.anti_climber_series(p, s, xb + 0.1, -0.5, 0.11, 0.0)
+    f, stack, xac = cd.anti_climber_series(p, cd.empty_table(), 0, s, xb + 0.1, -0.5, 0.11, 0.0)
     assert xac == pytest.approx(xb - 0.01)
     assert f == pytest.approx(ac.steady_force - ac.contact_stiffness * 0.01, rel=1e-9)

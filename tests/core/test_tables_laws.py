@@ -132,13 +132,13 @@ def test_eq22_written_as_a_table_gives_the_builtin_anti_climber(paper_config):
     ac = paper_config.devices.anti_climber
     p = md.anti_climber_params(ac, gap=0.05)
     tab, n = md.curve_table(md.anti_climber_as_curve(ac))
-    assert cd.anti_climber_bottom_tab(p, tab, n) == pytest.approx(cd.anti_climber_bottom(p), rel=1e-14)
+    assert cd.anti_climber_bottom(p, tab, n) == pytest.approx(cd.anti_climber_bottom(p, tab, 0), rel=1e-14)
     x = _path([0.0, 0.3, 0.2, 0.5, 0.4, 0.565], step=1e-4)  # up to the bottom (0.57 m): beyond it a solid block
     s0 = md.new_anti_climber_state()
     s1 = md.new_anti_climber_state()
     for xi in x:
-        f0 = cd.anti_climber_force(p, s0, xi, 0.8)
-        f1 = cd.anti_climber_force_tab(p, tab, n, s1, xi, 0.8)
+        f0 = cd.anti_climber_force(p, tab, 0, s0, xi, 0.8)
+        f1 = cd.anti_climber_force(p, tab, n, s1, xi, 0.8)
         assert f1 == pytest.approx(f0, rel=1e-12, abs=1e-6)
     assert cd.anti_climber_energy(p, s1, x[-1]) == pytest.approx(cd.anti_climber_energy(p, s0, x[-1]), rel=1e-12)
 
@@ -171,13 +171,13 @@ def test_tabulated_crush_zone_books_the_curves_integral(paper_config):
     x = _path([0.0, 0.3, 0.2, 0.4, 0.3], step=2e-5)
     f = np.empty_like(x)
     for i, xi in enumerate(x):
-        cd.car_end_contact_tab(it.params, tab, n, poly, nv, poly, nv, 0.0, 0.0, xi, 10.0, 0.0, 0.0, s, scratch, out)
+        cd.car_end_contact(it.params, tab, n, poly, nv, poly, nv, 0.0, 0.0, xi, 10.0, 0.0, 0.0, s, scratch, out)
         f[i] = out[cd.EO_P]
     k = s[cd.ES_K]
     assert k >= 2.0e6 / 0.01  # the pair's steepest slope at most
     integral = 0.5 * 2.0e6 * 0.01 + 0.5 * (2.0e6 + 1.6e6) * 0.09 + 1.6e6 * (0.4 - 0.1)
     absorbed = integral - 1.6e6 ** 2 / (2.0 * k)
     assert f[-1] == 0.0 and 1.99e6 < f.max() <= 2.0e6
-    a, st = cd.car_end_energy_tab(it.params, tab, n, s, x[-1])
+    a, st = cd.car_end_energy(it.params, tab, n, s, x[-1])
     assert st == 0.0 and a == pytest.approx(absorbed, rel=1e-12)
     assert _work(x, f) == pytest.approx(absorbed, rel=1e-6)

@@ -54,7 +54,7 @@ def _contact(it, x, xdot=13.0, dy=0.0, dz=0.0, vy=0.0, vz=0.0, s=None):
     n = it.section.shape[0]
     s = ce.new_car_end_state() if s is None else s
     out = np.zeros(cd.CAR_END_NOUT)
-    cd.car_end_contact(it.params, it.section, n, it.section, n, dy, dz, x, xdot, vy, vz, s, ce.new_car_end_scratch(n, n), out)
+    cd.car_end_contact(it.params, cd.empty_table(), 0, it.section, n, it.section, n, dy, dz, x, xdot, vy, vz, s, ce.new_car_end_scratch(n, n), out)
     return out, s
 
 
@@ -86,7 +86,7 @@ def test_crush_path_energy_and_permanent_set(interface, paper_config):
     assert _contact(interface, 0.5 * (xp + 0.3), s=s.copy())[0][cd.EO_P] == pytest.approx(0.5 * eta * c.peak_force, rel=1e-6)
     assert f[20500] == 0.0
     w = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(xs)))
-    absorbed, stored = cd.car_end_energy(interface.params, s, xs[-1])
+    absorbed, stored = cd.car_end_energy(interface.params, cd.empty_table(), 0, s, xs[-1])
     assert absorbed + stored == pytest.approx(w, rel=1e-5)
     # the envelope's work against quadrature of the Eq. 10 path (independent of the kernel's sums)
     xt1 = c.peak_force / k

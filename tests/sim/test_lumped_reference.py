@@ -107,7 +107,7 @@ class LumpedTrains:
         if head:
             fc, xa = dv.series_coupler_force(p.cpl_par[k, 0], mem["ca"], p.cpl_par[k, 1], mem["cb"], comp)
             fc = max(fc, 0.0)
-            fa, stack, xac = dv.anti_climber_series(p.ac_par[k], mem["ac"], A, approach, mem["ce"][dv.ES_XMAX], 0.0)
+            fa, stack, xac = dv.anti_climber_series(p.ac_par[k], dv.empty_table(), 0, mem["ac"], A, approach, mem["ce"][dv.ES_XMAX], 0.0)
         else:
             fc, xa = dv.coupler_force(p.cpl_par[k, 0], mem["ca"], comp), comp
             fa, stack, xac = 0.0, -1e300, 0.0
@@ -117,7 +117,7 @@ class LumpedTrains:
         crush = max(approach, stack)
         pn = pd = 0.0
         if crush > -0.01 or mem["ce"][dv.ES_STARTED] > 0.5:
-            dv.car_end_contact(p.ce_par[k], p.ce_poly[k, 0], p.ce_nv[k, 0], p.ce_poly[k, 1], p.ce_nv[k, 1],
+            dv.car_end_contact(p.ce_par[k], dv.empty_table(), 0, p.ce_poly[k, 0], p.ce_nv[k, 0], p.ce_poly[k, 1], p.ce_nv[k, 1],
                                0.0, 0.0, crush, Adot, 0.0, 0.0, mem["ce"], self.scratch, self.ceo)
             pn = self.ceo[dv.EO_P] * self.scale["car_ends"]
             if stack >= approach:
@@ -186,7 +186,7 @@ class LumpedTrains:
                 stored[1] += dv.anti_climber_energy(p.ac_par[k], mem["ac"], xac)[1]
             else:
                 stored[0] += dv.coupler_energy(p.cpl_par[k, 0], mem["ca"], comp)[1]
-            stored[2] += dv.car_end_energy(p.ce_par[k], mem["ce"], crush)[1]
+            stored[2] += dv.car_end_energy(p.ce_par[k], dv.empty_table(), 0, mem["ce"], crush)[1]
         ke0 = 0.5 * float(self.m @ self.y0[n:] ** 2)
         ke = 0.5 * float(self.m @ y[n:] ** 2)
         spring = 0.5 * float(y[:n] @ self.K @ y[:n])

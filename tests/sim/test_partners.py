@@ -95,17 +95,17 @@ class WallReference:
             fc, _ = dv.series_coupler_force_tab(p.cpl_par[k, 0], tab[TB_CPL_A], n[TB_CPL_A], mem["ca"],
                                                 p.cpl_par[k, 1], tab[TB_CPL_B], n[TB_CPL_B], mem["cb"], comp)
             fc = max(fc, 0.0)
-            fa, stack, _ = dv.anti_climber_series_tab(p.ac_par[k], tab[TB_AC], n[TB_AC], mem["ac"], A, approach,
-                                                      mem["ce"][dv.ES_XMAX], 0.0)
+            fa, stack, _ = dv.anti_climber_series(p.ac_par[k], tab[TB_AC], n[TB_AC], mem["ac"], A, approach,
+                                                  mem["ce"][dv.ES_XMAX], 0.0)
         else:
             fc = dv.coupler_force_tab(p.cpl_par[k, 0], tab[TB_CPL_A], n[TB_CPL_A], mem["ca"], comp)
             fa, stack = 0.0, -1e300
         crush = max(approach, stack)
         pd = 0.0
         if crush > -0.01 or mem["ce"][dv.ES_STARTED] > 0.5:
-            dv.car_end_contact_tab(p.ce_par[k], tab[TB_END], n[TB_END], p.ce_poly[k, 0], p.ce_nv[k, 0],
-                                   p.ce_poly[k, 1], p.ce_nv[k, 1], 0.0, 0.0, crush, Adot, 0.0, 0.0, mem["ce"],
-                                   self.scratch, self.ceo)
+            dv.car_end_contact(p.ce_par[k], tab[TB_END], n[TB_END], p.ce_poly[k, 0], p.ce_nv[k, 0],
+                               p.ce_poly[k, 1], p.ce_nv[k, 1], 0.0, 0.0, crush, Adot, 0.0, 0.0, mem["ce"],
+                               self.scratch, self.ceo)
             pn = self.ceo[dv.EO_P]
             if stack >= approach:
                 fa = max(fa, pn)

@@ -71,7 +71,7 @@ def _push(it, xs, xdot=13.0):
     scratch = ce.new_car_end_scratch(n, n)
     f = []
     for x in xs:
-        cd.car_end_contact(it.params, it.section, n, it.section, n, 0.0, 0.0, x, xdot, 0.0, 0.0, s, scratch, out)
+        cd.car_end_contact(it.params, cd.empty_table(), 0, it.section, n, it.section, n, 0.0, 0.0, x, xdot, 0.0, 0.0, s, scratch, out)
         f.append(out[cd.EO_P])
     return np.array(f), s
 
@@ -91,7 +91,7 @@ def test_crush_zone_ends_in_the_survival_structure(paper_config):
     assert np.allclose(f[late], steady, rtol=1e-12)
     past = ~zone
     assert np.allclose(f[past], steady + 0.5 * ks * (xs[past] - 2 * L), rtol=1e-12)
-    absorbed, stored = cd.car_end_energy(it.params, s, xs[-1])
+    absorbed, stored = cd.car_end_energy(it.params, cd.empty_table(), 0, s, xs[-1])
 
     def envelope(x):
         return cd._car_end_envelope(s[cd.ES_K], s[cd.ES_PPEAK], s[cd.ES_ETA], it.params[cd.EP_LTR],
@@ -156,7 +156,7 @@ def test_contact_damping_dissipates_on_the_elastic_branch(paper_config):
         s, out, scratch = ce.new_car_end_state(), np.zeros(cd.CAR_END_NOUT), ce.new_car_end_scratch(n, n)
         f = []
         for x, xd in zip(xs, rates):
-            cd.car_end_contact(params, it.section, n, it.section, n, 0.0, 0.0, x, xd, 0.0, 0.0, s, scratch, out)
+            cd.car_end_contact(params, cd.empty_table(), 0, it.section, n, it.section, n, 0.0, 0.0, x, xd, 0.0, 0.0, s, scratch, out)
             f.append(out[cd.EO_P])
         return np.array(f), s
 

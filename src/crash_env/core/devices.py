@@ -52,6 +52,14 @@ TAB_X, TAB_F, TAB_W, TAB_K = 0, 1, 2, 3
 TAB_NCOL = 4
 MAX_TAB_POINTS = 32
 TAB_SIZE = MAX_TAB_POINTS * TAB_NCOL
+
+
+def empty_table() -> np.ndarray:
+    """A table of no points, for a device that follows its built-in law (n = 0: its entries are
+    never read): zeros (TAB_SIZE,), the type of a packed table's row (Packed.dev_tab[k, slot])."""
+    return np.zeros(TAB_SIZE)
+
+
 #: generic law with elastic unloading (tabulated_force): state [d_max, F_max], zeros when new
 TS_DMAX, TS_FMAX = 0, 1
 TAB_NSTATE = 2
@@ -755,7 +763,7 @@ ANTI_CLIMBER_NSTATE = 7
 
 
 @jit
-def _anti_climber_loading(p, x):
+def _anti_climber_eq22(p, x):
     """Eq. 22 (anti-climber), restored: (F [N], work [J]) on the virgin path."""
     dg = p[AP_DG]
     ka = p[AP_KA]
@@ -781,18 +789,33 @@ def anti_climber_overlap(p, dz):
     return max(0.0, 1.0 - abs(dz) / p[AP_H])
 
 
-@jit
-def _anti_climber_plastic(p, x):
-    """Plastic work [J] of the Eq. 22 virgin path up to x: its work less the elastic energy
+@jit(inline=True)
+def _anti_climber_loading(p, tab, n, x):
+    """The anti-climber pair's virgin path (F [N], work [J]): Eq. 22 (n = 0), or beyond the gap d_g
+    the table (docs/model.md 6a: x_0 = 0, F_0 = 0), its stroke used up at d_g + its last x."""
+    if n == 0:
+        return _anti_climber_eq22(p, x)
+    dg = p[AP_DG]
+    if x <= dg:
+        return 0.0, 0.0
+    return table_envelope(tab, n, x - dg)
+
+
+@jit(inline=True)
+def _anti_climber_plastic(p, tab, n, x):
+    """Plastic work [J] of the virgin path up to x: its work less the elastic energy
     recoverable from there (unloading with k_a)."""
-    f, w = _anti_climber_loading(p, x)
+    f, w = _anti_climber_loading(p, tab, n, x)
     return w - 0.5 * f * f / p[AP_KA]
 
 
 @jit
-def anti_climber_force(p, s, x, phi):
+def anti_climber_force(p, tab, n, s, x, phi):
     """Anti-climber force [N] at face approach x [m] with plate overlap fraction phi (Eq. 22,
     the engaged share of the plates); plastic; updates s in place.
+
+    tab, n: the pair's tabulated crush curve (docs/model.md 6a; n = 0: none, Eq. 22, and tab is
+    not read): the virgin path beyond the gap d_g, unloading and reloading as below.
 
     The force is phi times Eq. 22's: only the rows of teeth that overlap carry load, so a pair
     offset vertically by a third of its plate height crushes at two thirds of its steady force.
@@ -807,8 +830,8 @@ def anti_climber_force(p, s, x, phi):
     """
     s[AS_PHI] = phi
     if x > s[AS_DMAX]:
-        f, _ = _anti_climber_loading(p, x)
-        s[AS_ABS] += phi * (_anti_climber_plastic(p, x) - _anti_climber_plastic(p, s[AS_DMAX]))
+        f, _ = _anti_climber_loading(p, tab, n, x)
+        s[AS_ABS] += phi * (_anti_climber_plastic(p, tab, n, x) - _anti_climber_plastic(p, tab, n, s[AS_DMAX]))
         s[AS_DMAX] = x
         s[AS_FMAX] = f
         return phi * f
@@ -862,11 +885,14 @@ def anti_climber_interlock_energy(p, s, dz):
 # ---------------------------------------------------------------------------------------------
 # Stops (Eq. 23)
 # ---------------------------------------------------------------------------------------------
-@jit
-def anti_climber_bottom(p):
-    """Face approach [m] at which the anti-climber's stroke is used up (d_g + d_u + d_s): beyond
-    it the anti-climber is a solid block on the crush zone, in series with it."""
-    return p[AP_DG] + p[AP_FS] / p[AP_KA] + p[AP_DS]
+@jit(inline=True)
+def anti_climber_bottom(p, tab, n):
+    """Face approach [m] at which the anti-climber's stroke is used up (Eq. 22: d_g + d_u + d_s; a
+    table: d_g + its last x): beyond it the anti-climber is a solid block on the crush zone, in
+    series with it."""
+    if n == 0:
+        return p[AP_DG] + p[AP_FS] / p[AP_KA] + p[AP_DS]
+    return p[AP_DG] + tab[(n - 1) * TAB_NCOL + TAB_X]
 
 
 @jit
@@ -876,9 +902,10 @@ def anti_climber_in_window(p, dz):
 
 
 @jit
-def anti_climber_series(p, s, face_approach, end_approach, crush_max, dz):
+def anti_climber_series(p, tab, n, s, face_approach, end_approach, crush_max, dz):
     """The anti-climber pair in series with the cab crush zone behind it; updates s.
 
+    tab, n: its tabulated crush curve (:func:`anti_climber_force`; n = 0: Eq. 22).
     face_approach: approach of the two faces [m]; end_approach: of the end planes beyond first
     touch [m]; crush_max: the crush zone's largest deformation so far [m]; dz: vertical offset of
     the faces [m]. Out of the plate window the faces carry nothing and whatever the pair stored is
@@ -891,66 +918,11 @@ def anti_climber_series(p, s, face_approach, end_approach, crush_max, dz):
     if not anti_climber_in_window(p, dz):
         s[AS_PHI] = 0.0
         return 0.0, -1e300, s[AS_DMAX] - s[AS_FMAX] / p[AP_KA]
-    xb = anti_climber_bottom(p)
+    xb = anti_climber_bottom(p, tab, n)
     stack = face_approach - xb
     xcz = max(crush_max, end_approach, stack, 0.0)
     xac = min(face_approach - xcz, xb)
-    return anti_climber_force(p, s, xac, anti_climber_overlap(p, dz)), stack, xac
-
-
-# ---- anti-climbers with a tabulated crush curve (docs/model.md 6a) ----------------------------
-# The pair's envelope beyond the gap d_g is the table (x_0 = 0, F_0 = 0; n = 0: Eq. 22 itself),
-# its stroke used up at d_g + the table's last x; unloading and reloading with k_a as above.
-@jit(inline=True)
-def _anti_climber_loading_tab(p, tab, n, x):
-    if n == 0:
-        return _anti_climber_loading(p, x)
-    dg = p[AP_DG]
-    if x <= dg:
-        return 0.0, 0.0
-    return table_envelope(tab, n, x - dg)
-
-
-@jit(inline=True)
-def _anti_climber_plastic_tab(p, tab, n, x):
-    f, w = _anti_climber_loading_tab(p, tab, n, x)
-    return w - 0.5 * f * f / p[AP_KA]
-
-
-@jit
-def anti_climber_force_tab(p, tab, n, s, x, phi):
-    """:func:`anti_climber_force` on the tabulated envelope (n = 0: Eq. 22)."""
-    s[AS_PHI] = phi
-    if x > s[AS_DMAX]:
-        f, _ = _anti_climber_loading_tab(p, tab, n, x)
-        s[AS_ABS] += phi * (_anti_climber_plastic_tab(p, tab, n, x) - _anti_climber_plastic_tab(p, tab, n, s[AS_DMAX]))
-        s[AS_DMAX] = x
-        s[AS_FMAX] = f
-        return phi * f
-    return phi * max(0.0, s[AS_FMAX] - p[AP_KA] * (s[AS_DMAX] - x))
-
-
-@jit(inline=True)
-def anti_climber_bottom_tab(p, tab, n):
-    """:func:`anti_climber_bottom` of a tabulated anti-climber: d_g + the table's last x."""
-    if n == 0:
-        return anti_climber_bottom(p)
-    return p[AP_DG] + tab[(n - 1) * TAB_NCOL + TAB_X]
-
-
-@jit
-def anti_climber_series_tab(p, tab, n, s, face_approach, end_approach, crush_max, dz):
-    """:func:`anti_climber_series` with the tabulated envelope (n = 0: Eq. 22)."""
-    if n == 0:
-        return anti_climber_series(p, s, face_approach, end_approach, crush_max, dz)
-    if not anti_climber_in_window(p, dz):
-        s[AS_PHI] = 0.0
-        return 0.0, -1e300, s[AS_DMAX] - s[AS_FMAX] / p[AP_KA]
-    xb = anti_climber_bottom_tab(p, tab, n)
-    stack = face_approach - xb
-    xcz = max(crush_max, end_approach, stack, 0.0)
-    xac = min(face_approach - xcz, xb)
-    return anti_climber_force_tab(p, tab, n, s, xac, anti_climber_overlap(p, dz)), stack, xac
+    return anti_climber_force(p, tab, n, s, xac, anti_climber_overlap(p, dz)), stack, xac
 
 
 @jit
@@ -1101,13 +1073,6 @@ def _car_end_envelope(k, ppk, eta, ltr, zone, ks, x):
     return eta * ppk + fs, w + eta * ppk * (x - xt1 - ltr) + ws
 
 
-@jit
-def car_end_contact(p, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scratch, out):
-    """:func:`car_end_contact_tab` without a table: the built-in law (Eq. 10)."""
-    car_end_contact_tab(p, np.zeros(TAB_NCOL), 0, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scratch,
-                        out)
-
-
 @jit(inline=True)
 def _table_steepest(tab, n):
     """Steepest slope of a table's segments [N/m]."""
@@ -1118,10 +1083,11 @@ def _table_steepest(tab, n):
 
 
 @jit
-def car_end_contact_tab(p, tab, n, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scratch, out):
+def car_end_contact(p, tab, n, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scratch, out):
     """Car-end contact force (Eq. 10) on the overlap of two crush sections; updates s, fills out.
 
-    tab, n: the pair's tabulated crush curve (docs/model.md 6a; n = 0: none). With one, the
+    tab, n: the pair's tabulated crush curve (docs/model.md 6a; n = 0: none, Eq. 10, and tab is
+    not read). With one, the
     envelope is the curve times the overlap's share of the reference overlap (A / A_ref, as
     P_max), and the elastic branch's stiffness is K_el, at least the steepest slope of that
     scaled curve (so unloading never lies above loading); lambda and eta's velocity factors
@@ -1183,9 +1149,9 @@ def car_end_contact_tab(p, tab, n, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, 
     s[ES_PPEAK] = ppk
     if x > s[ES_XMAX]:
         s[ES_XMAX] = x
-        pn, _ = _car_end_envelope_tab(p, tab, n, k, ppk, s[ES_ETA], x)
+        pn, _ = _car_end_loading(p, tab, n, k, ppk, s[ES_ETA], x)
     else:
-        pm, _ = _car_end_envelope_tab(p, tab, n, k, ppk, s[ES_ETA], s[ES_XMAX])
+        pm, _ = _car_end_loading(p, tab, n, k, ppk, s[ES_ETA], s[ES_XMAX])
         pn = min(max(0.0, pm - k * (s[ES_XMAX] - x) + p[EP_DAMP] * math.sqrt(k) * xdot), pm)
     out[EO_P] = pn
     vt2 = vy * vy + vz * vz
@@ -1196,7 +1162,7 @@ def car_end_contact_tab(p, tab, n, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, 
 
 
 @jit(inline=True)
-def _car_end_envelope_tab(p, tab, n, k, ppk, eta, x):
+def _car_end_loading(p, tab, n, k, ppk, eta, x):
     """The car-end envelope (P, work): Eq. 10's (n = 0) or the tabulated curve scaled by the
     overlap's share ppk / P_max = A / A_ref."""
     if n == 0:
@@ -1209,25 +1175,15 @@ def _car_end_envelope_tab(p, tab, n, k, ppk, eta, x):
 
 
 @jit
-def car_end_energy_tab(p, tab, n, s, x):
-    """:func:`car_end_energy` of a contact with a tabulated crush curve (n = 0: Eq. 10)."""
-    if s[ES_STARTED] < 0.5 or s[ES_K] <= 0.0:
-        return 0.0, 0.0
-    k = s[ES_K]
-    pm, w = _car_end_envelope_tab(p, tab, n, k, s[ES_PPEAK], s[ES_ETA], s[ES_XMAX])
-    pn = max(0.0, pm - k * (s[ES_XMAX] - x))
-    return w - 0.5 * pm * pm / k, 0.5 * pn * pn / k
-
-
-@jit
-def car_end_energy(p, s, x):
+def car_end_energy(p, tab, n, s, x):
     """(absorbed [J], stored [J]) of the car-end crush at crush x, with the stiffness and peak of
     the last call (exact while the overlap does not change): stored is the elastic branch's
-    spring energy. Friction work and the contact damper's are not included (the time loop books
-    the work done on the ends, so the damper's lands in what they absorbed)."""
+    spring energy. tab, n: as for :func:`car_end_contact`. Friction work and the contact
+    damper's are not included (the time loop books the work done on the ends, so the damper's
+    lands in what they absorbed)."""
     if s[ES_STARTED] < 0.5 or s[ES_K] <= 0.0:
         return 0.0, 0.0
     k = s[ES_K]
-    pm, w = _car_end_envelope(k, s[ES_PPEAK], s[ES_ETA], p[EP_LTR], p[EP_ZONE], p[EP_KSURV], s[ES_XMAX])
+    pm, w = _car_end_loading(p, tab, n, k, s[ES_PPEAK], s[ES_ETA], s[ES_XMAX])
     pn = max(0.0, pm - k * (s[ES_XMAX] - x))
     return w - 0.5 * pm * pm / k, 0.5 * pn * pn / k

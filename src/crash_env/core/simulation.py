@@ -476,8 +476,8 @@ def interface_forces(p, x, v, ist, f, diag, ifout, work):
             appr = if_rest[k, R_AC_FACES] - (pb[0] - pa[0])
             sac = st[I_AC:I_AC + dv.ANTI_CLIMBER_NSTATE]
             dz = pb[2] - pa[2]
-            fa, stack, st[I_ACX] = dv.anti_climber_series_tab(acp, dev_tab[k, TB_AC], dev_tab_n[k, TB_AC], sac, appr,
-                                                              approach, sce[dv.ES_XMAX], dz)
+            fa, stack, st[I_ACX] = dv.anti_climber_series(acp, dev_tab[k, TB_AC], dev_tab_n[k, TB_AC], sac, appr,
+                                                          approach, sce[dv.ES_XMAX], dz)
             was = sac[dv.AS_ENGAGED]
             fi = dv.anti_climber_interlock(acp, sac, fa, dz)
             if was > 0.5 and sac[dv.AS_ENGAGED] < 0.5:
@@ -496,8 +496,8 @@ def interface_forces(p, x, v, ist, f, diag, ifout, work):
         pn = 0.0
         pd = 0.0
         if crush > -0.01 or sce[dv.ES_STARTED] > 0.5:
-            dv.car_end_contact_tab(ce_par[k], dev_tab[k, TB_END], dev_tab_n[k, TB_END], ce_poly[k, 0], ce_nv[k, 0],
-                                   ce_poly[k, 1], ce_nv[k, 1], dyo, dzo, crush, evx, vy, vz, sce, scratch, ceo)
+            dv.car_end_contact(ce_par[k], dev_tab[k, TB_END], dev_tab_n[k, TB_END], ce_poly[k, 0], ce_nv[k, 0],
+                               ce_poly[k, 1], ce_nv[k, 1], dyo, dzo, crush, evx, vy, vz, sce, scratch, ceo)
             pn = ceo[dv.EO_P]
             # the crush zone carries max(P, F_ac): the anti-climbers' share at their height, the
             # rest through the end faces (none while the solid anti-climbers push it alone)
@@ -629,8 +629,8 @@ def _device_energy(p, ist):
             s_c += dv.coupler_energy_tab(p.cpl_par[k, 0], p.dev_tab[k, TB_CPL_A], p.dev_tab_n[k, TB_CPL_A], sa,
                                          st[I_XA])[1]
         s_c += st[I_SWE]
-        s_e += dv.car_end_energy_tab(p.ce_par[k], p.dev_tab[k, TB_END], p.dev_tab_n[k, TB_END],
-                                     st[I_CE:I_CE + dv.CAR_END_NSTATE], st[I_EX])[1]
+        s_e += dv.car_end_energy(p.ce_par[k], p.dev_tab[k, TB_END], p.dev_tab_n[k, TB_END],
+                                 st[I_CE:I_CE + dv.CAR_END_NSTATE], st[I_EX])[1]
     return s_c, s_a, s_e, a_a
 
 

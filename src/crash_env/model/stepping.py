@@ -181,8 +181,8 @@ def design_elements(config: Config, vms, heading_cpl: np.ndarray, mid_cpl: np.nd
         nv = poly.shape[0]
         pp = np.zeros((_L.MAX_POLY, 2))
         pp[:nv] = poly
-        _dev.car_end_contact(cep, pp, nv, pp, nv, 0.0, 0.0, 1e-4, config.scenario.impact_speed, 0.0, 0.0, s,
-                             np.zeros((3, 2 * _L.MAX_POLY, 2)), eo)
+        _dev.car_end_contact(cep, _dev.empty_table(), 0, pp, nv, pp, nv, 0.0, 0.0, 1e-4, config.scenario.impact_speed,
+                             0.0, 0.0, s, np.zeros((3, 2 * _L.MAX_POLY, 2)), eo)
         if s[_dev.ES_K] > 0:
             w_ce = math.sqrt(2 * s[_dev.ES_K] / m_cb)  # two equal carbodies on K_el
             out.append((f"{name} car end, elastic stiffness", w_ce, 2.0 * config.car_ends.contact_damping_ratio * w_ce, ""))

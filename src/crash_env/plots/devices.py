@@ -44,7 +44,7 @@ def device_paths(config) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     du = ac.steady_force / ac.contact_stiffness if ac.curve is None else 0.0  # a curve's stroke is all of it
     top = du + ac.stroke
     x = _path([0.0, du + 0.5 * ac.stroke, 0.5 * du, du + 0.8 * ac.stroke, 0.5 * ac.stroke, top + (0.02 if nt == 0 else 0.0)])
-    out["anti-climber"] = (x, np.array([cd.anti_climber_force_tab(p, tab, nt, s, xi, 1.0) for xi in x]))
+    out["anti-climber"] = (x, np.array([cd.anti_climber_force(p, tab, nt, s, xi, 1.0) for xi in x]))
     st = dp.stops
     x = _path([-3 * st.secondary_lateral_clearance, 3 * st.secondary_lateral_clearance])
     out["secondary lateral stop"] = (
@@ -62,8 +62,8 @@ def device_paths(config) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         f = np.empty_like(x)
         v0 = config.scenario.impact_speed
         for i, xi in enumerate(x):
-            cd.car_end_contact_tab(it.params, tab, nt, it.section, n, it.section, n, 0.0, 0.0, xi, v0, 0.0, 0.0, s,
-                                   scratch, res)
+            cd.car_end_contact(it.params, tab, nt, it.section, n, it.section, n, 0.0, 0.0, xi, v0, 0.0, 0.0, s,
+                               scratch, res)
             f[i] = res[cd.EO_P]
         out[f"{kind} car end"] = (x, f)
     return out
