@@ -194,9 +194,13 @@ def coupler_derive(p):
     p[CP_XOV] = xov
 
 
-@jit
-def _coupler_loading(p, x):
-    """Loading curve f_lo (docs/model.md 6 default) before overload, 0 <= x <= x_ov: (F [N], work [J])."""
+@jit(inline=True)
+def _coupler_loading(p, tab, n, x):
+    """Loading curve f_lo (docs/model.md 6 default) before overload, 0 <= x <= x_ov: (F [N], work [J]).
+
+    The tube stage is the constant force F_ct (n = 0) or the table (docs/model.md 6a: the tube
+    force over the tube stroke q = x - x_trig, its first force CP_FCT, its last x CP_SCT, CP_XOV
+    set by the packer; n points)."""
     kb = p[CP_KB]
     sb = p[CP_SB]
     fb = kb * sb
@@ -213,22 +217,28 @@ def _coupler_loading(p, x):
         d = x - sb
         return fb + kt * d, w + fb * d + 0.5 * kt * d * d
     w += 0.5 * (fb + fct) * (xtrig - sb)
+    q = min(x, xfull) - xtrig  # the tube stroke used
+    if n == 0:
+        ft = fct
+        wt = fct * q
+    else:
+        ft, wt = table_envelope(tab, n, q)
     if x <= xfull:  # collapse-tube stage
-        return fct, w + fct * (x - xtrig)
-    w += fct * (xfull - xtrig)
+        return ft, w + wt
+    w += wt
     d = x - xfull  # rigid stage
-    return fct + p[CP_KR] * d, w + fct * d + 0.5 * p[CP_KR] * d * d
+    return ft + p[CP_KR] * d, w + ft * d + 0.5 * p[CP_KR] * d * d
 
 
-@jit
-def _coupler_virgin(p, x):
+@jit(inline=True)
+def _coupler_virgin(p, tab, n, x):
     """Virgin curve for any x >= 0 including the instability characteristic: (F, work)."""
     xov = p[CP_XOV]
+    fo, w = _coupler_loading(p, tab, n, min(x, xov))  # shear: the curve stops at x_ov
     if x <= xov or p[CP_MODE] == MODE_SHEAR:
-        return _coupler_loading(p, min(x, xov) if p[CP_MODE] == MODE_SHEAR else x)
+        return fo, w
     # instability (paper Fig. 8 lost; shape of Zhang et al. 2023): from the overload force a
     # linear drop to residual_ratio * F_ov over drop_stroke, then a constant residual force
-    fo, w = _coupler_loading(p, xov)
     fr = p[CP_RES] * fo
     ld = p[CP_LD]
     d = x - xov
@@ -269,10 +279,11 @@ def _coupler_below(p, dmax, fmax, tube, buckled, x):
     return kb * (x - tube)  # draft side, symmetric linear, no failure in tension
 
 
-@jit
-def coupler_trial_force(p, s, x, cap):
+@jit(inline=True)
+def coupler_trial_force(p, tab, n, s, x, cap):
     """Coupler force [N] at compression x [m] for state s, without changing s.
 
+    tab, n: the tabulated tube (:func:`_coupler_loading`; n = 0: none, tab not read).
     ``cap`` > 0.5: a non-sheared coupler past its shearing compression returns the shearing force
     instead of 0 (used by the series solver to keep the split monotone).
     """
@@ -282,13 +293,13 @@ def coupler_trial_force(p, s, x, cap):
     if x > dmax:
         if p[CP_MODE] == MODE_SHEAR and x > p[CP_XOV]:
             return p[CP_FOV] if cap > 0.5 else 0.0
-        f, _ = _coupler_virgin(p, x)
+        f, _ = _coupler_virgin(p, tab, n, x)
         return f
     return _coupler_below(p, dmax, s[CS_FMAX], s[CS_TUBE], s[CS_BUCKLED], x)
 
 
 @jit
-def coupler_commit(p, s, x):
+def coupler_commit(p, tab, n, s, x):
     """Update the memory of state s for compression x [m] (d_max, F_max, p, flags only grow)."""
     if s[CS_SHEARED] > 0.5 or x <= s[CS_DMAX]:
         return
@@ -298,7 +309,7 @@ def coupler_commit(p, s, x):
         s[CS_FMAX] = p[CP_FOV]
         s[CS_TUBE] = _coupler_tube(p, p[CP_XOV])
         return
-    f, _ = _coupler_virgin(p, x)
+    f, _ = _coupler_virgin(p, tab, n, x)
     s[CS_DMAX] = x
     s[CS_FMAX] = f
     s[CS_TUBE] = _coupler_tube(p, x)
@@ -307,18 +318,19 @@ def coupler_commit(p, s, x):
 
 
 @jit
-def coupler_force(p, s, x):
+def coupler_force(p, tab, n, s, x):
     """Composite-curve coupler force [N] at compression x [m]; updates state s in place.
 
-    p: (COUPLER_NPARAM,) from ``model.devices.coupler_params``; s: (COUPLER_NSTATE,) zeros when
-    new. Loading beyond d_max follows f_lo (buffer k_b, transition k_t, tube F_ct, rigid k_r);
+    p: (COUPLER_NPARAM,) from ``model.devices.coupler_params``; tab, n: its tabulated tube
+    (docs/model.md 6a; n = 0: the constant tube force, tab not read); s: (COUPLER_NSTATE,) zeros
+    when new. Loading beyond d_max follows f_lo (buffer k_b, transition k_t, tube F_ct, rigid k_r);
     below d_max Eq. 21's max(F_un, f_ut), the same path for unloading and reloading, so a
     velocity reversal gives neither a jump nor chatter. Tension: draft side k_b (x - p).
     Overload (virgin curve reaching CP_FOV): shear-off (force 0 for good) or the instability
     characteristic (drop to the residual level, unload/reload with k_r).
     """
-    coupler_commit(p, s, x)
-    return coupler_trial_force(p, s, x, 0.0)
+    coupler_commit(p, tab, n, s, x)
+    return coupler_trial_force(p, tab, n, s, x, 0.0)
 
 
 @jit
@@ -341,7 +353,7 @@ def _coupler_below_integral(p, dmax, fmax, tube, buckled, y):
 
 
 @jit
-def coupler_energy(p, s, x):
+def coupler_energy(p, tab, n, s, x):
     """(absorbed [J], stored [J]) of a coupler with state s (already committed) at compression x.
 
     absorbed = work of the virgin curve up to d_max minus the elastic energy recoverable from
@@ -350,7 +362,7 @@ def coupler_energy(p, s, x):
     stored = integral of the current path from its zero-force point to x.
     """
     dmax = s[CS_DMAX]
-    _, wv = _coupler_virgin(p, dmax)
+    _, wv = _coupler_virgin(p, tab, n, dmax)
     if s[CS_SHEARED] > 0.5:
         return wv, 0.0
     fmax = s[CS_FMAX]
@@ -361,10 +373,11 @@ def coupler_energy(p, s, x):
 
 
 @jit
-def series_coupler_force(pa, sa, pb, sb, total):
+def series_coupler_force(pa, ta, na, sa, pb, tb, nb, sb, total):
     """Two couplers in series (the heading couplers of the colliding trains).
 
-    total: compression of the pair [m]. Finds the split x_a + x_b = total with
+    ta, na / tb, nb: their tabulated tubes (:func:`coupler_force`; n = 0: none). total:
+    compression of the pair [m]. Finds the split x_a + x_b = total with
     F_a(x_a) = F_b(x_b) on the current paths (an internal massless node), commits both states and
     returns (F [N], x_a [m]). g(x_a) = F_a(x_a) - F_b(total - x_a) is non-decreasing (shear is
     capped at the shearing force during the solve), so two bisections (60 halvings each) find
@@ -381,182 +394,29 @@ def series_coupler_force(pa, sa, pb, sb, total):
     qb = _values(pb, COUPLER_NPARAM)
     ua = _values(sa, COUPLER_NSTATE)
     ub = _values(sb, COUPLER_NSTATE)
-    # lower end: smallest x with g(x) >= 0
-    lo = 0.5 * total - span
-    hi = 0.5 * total + span
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if coupler_trial_force(qa, ua, mid, 1.0) - coupler_trial_force(qb, ub, total - mid, 1.0) >= 0.0:
-            hi = mid
-        else:
-            lo = mid
-    r1 = hi
-    lo = 0.5 * total - span
-    hi = 0.5 * total + span
-    for _ in range(60):  # upper end: largest x with g(x) <= 0
-        mid = 0.5 * (lo + hi)
-        if coupler_trial_force(qa, ua, mid, 1.0) - coupler_trial_force(qb, ub, total - mid, 1.0) > 0.0:
-            hi = mid
-        else:
-            lo = mid
+    # lower end (upper = 0): smallest x with g(x) >= 0; upper end: largest x with g(x) <= 0.
+    # One loop body for both (the law is inlined: one copy of it, not two)
+    r1 = 0.0
+    lo = 0.0
+    for upper in range(2):
+        lo = 0.5 * total - span
+        hi = 0.5 * total + span
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            g = coupler_trial_force(qa, ta, na, ua, mid, 1.0) - coupler_trial_force(qb, tb, nb, ub, total - mid, 1.0)
+            if g > 0.0 or (upper == 0 and g == 0.0):
+                hi = mid
+            else:
+                lo = mid
+        if upper == 0:
+            r1 = hi
     xa = 0.5 * (r1 + lo)
     xb = total - xa
-    coupler_commit(pa, sa, xa)
-    coupler_commit(pb, sb, xb)
+    coupler_commit(pa, ta, na, sa, xa)
+    coupler_commit(pb, tb, nb, sb, xb)
     if sa[CS_SHEARED] > 0.5 or sb[CS_SHEARED] > 0.5:
         return 0.0, xa
-    return coupler_trial_force(pa, sa, xa, 0.0), xa
-
-
-# ---- couplers with a tabulated collapse tube (docs/model.md 6a) -------------------------------
-# The same law as above with the tube stage read from a table of the tube force over the tube
-# stroke q = x - x_trig (its first force CP_FCT, its last x CP_SCT; CP_XOV set by the packer);
-# n = 0: no table, the built-in law itself. Unloading and reloading are Eq. 21's (the buffer's
-# unloading ratio and k_t / k_r), the tube stroke consumed p is the memory as before.
-@jit
-def _coupler_loading_tab(p, tab, n, x):
-    """f_lo of a coupler whose tube stage follows the table (n points; n = 0: built-in)."""
-    if n == 0:
-        return _coupler_loading(p, x)
-    kb = p[CP_KB]
-    sb = p[CP_SB]
-    fb = kb * sb
-    kt = p[CP_KT]
-    fct = p[CP_FCT]
-    xtrig = p[CP_XTRIG]
-    xfull = p[CP_XFULL]
-    if x <= 0.0:
-        return 0.0, 0.0
-    if x <= sb:
-        return kb * x, 0.5 * kb * x * x
-    w = 0.5 * fb * sb
-    if x <= xtrig:
-        d = x - sb
-        return fb + kt * d, w + fb * d + 0.5 * kt * d * d
-    w += 0.5 * (fb + fct) * (xtrig - sb)
-    if x <= xfull:  # collapse-tube stage: the table at the tube stroke
-        ft, wt = table_envelope(tab, n, x - xtrig)
-        return ft, w + wt
-    ft, wt = table_envelope(tab, n, xfull - xtrig)
-    w += wt
-    d = x - xfull
-    return ft + p[CP_KR] * d, w + ft * d + 0.5 * p[CP_KR] * d * d
-
-
-@jit
-def _coupler_virgin_tab(p, tab, n, x):
-    """:func:`_coupler_virgin` with the tabulated tube."""
-    xov = p[CP_XOV]
-    if x <= xov or p[CP_MODE] == MODE_SHEAR:
-        return _coupler_loading_tab(p, tab, n, min(x, xov) if p[CP_MODE] == MODE_SHEAR else x)
-    fo, w = _coupler_loading_tab(p, tab, n, xov)
-    fr = p[CP_RES] * fo
-    ld = p[CP_LD]
-    d = x - xov
-    if d <= ld:
-        f = fo - (fo - fr) * d / ld
-        return f, w + 0.5 * (fo + f) * d
-    return fr, w + 0.5 * (fo + fr) * ld + fr * (d - ld)
-
-
-@jit
-def coupler_trial_force_tab(p, tab, n, s, x, cap):
-    """:func:`coupler_trial_force` with the tabulated tube (n = 0: the built-in law)."""
-    if s[CS_SHEARED] > 0.5:
-        return 0.0
-    dmax = s[CS_DMAX]
-    if x > dmax:
-        if p[CP_MODE] == MODE_SHEAR and x > p[CP_XOV]:
-            return p[CP_FOV] if cap > 0.5 else 0.0
-        f, _ = _coupler_virgin_tab(p, tab, n, x)
-        return f
-    return _coupler_below(p, dmax, s[CS_FMAX], s[CS_TUBE], s[CS_BUCKLED], x)
-
-
-@jit
-def coupler_commit_tab(p, tab, n, s, x):
-    """:func:`coupler_commit` with the tabulated tube."""
-    if s[CS_SHEARED] > 0.5 or x <= s[CS_DMAX]:
-        return
-    if p[CP_MODE] == MODE_SHEAR and x > p[CP_XOV]:
-        s[CS_SHEARED] = 1.0
-        s[CS_DMAX] = p[CP_XOV]
-        s[CS_FMAX] = p[CP_FOV]
-        s[CS_TUBE] = _coupler_tube(p, p[CP_XOV])
-        return
-    f, _ = _coupler_virgin_tab(p, tab, n, x)
-    s[CS_DMAX] = x
-    s[CS_FMAX] = f
-    s[CS_TUBE] = _coupler_tube(p, x)
-    if x > p[CP_XOV]:
-        s[CS_BUCKLED] = 1.0
-
-
-@jit
-def coupler_force_tab(p, tab, n, s, x):
-    """:func:`coupler_force` with the tabulated tube: commits s, returns the force [N]."""
-    if n == 0:  # the built-in law's own code: a device without a table costs one test
-        return coupler_force(p, s, x)
-    coupler_commit_tab(p, tab, n, s, x)
-    return coupler_trial_force_tab(p, tab, n, s, x, 0.0)
-
-
-@jit
-def coupler_energy_tab(p, tab, n, s, x):
-    """:func:`coupler_energy` with the tabulated tube: (absorbed [J], stored [J])."""
-    if n == 0:
-        return coupler_energy(p, s, x)
-    dmax = s[CS_DMAX]
-    _, wv = _coupler_virgin_tab(p, tab, n, dmax)
-    if s[CS_SHEARED] > 0.5:
-        return wv, 0.0
-    fmax = s[CS_FMAX]
-    tube = s[CS_TUBE]
-    b = s[CS_BUCKLED]
-    absorbed = wv - _coupler_below_integral(p, dmax, fmax, tube, b, dmax)
-    return absorbed, _coupler_below_integral(p, dmax, fmax, tube, b, min(x, dmax))
-
-
-@jit
-def series_coupler_force_tab(pa, ta, na, sa, pb, tb, nb, sb, total):
-    """:func:`series_coupler_force` for two couplers with tabulated tubes (the same split rule;
-    the tables are read as arrays, the parameters and states as tuples). Neither with a table:
-    :func:`series_coupler_force` itself."""
-    if na == 0 and nb == 0:
-        return series_coupler_force(pa, sa, pb, sb, total)
-    if sa[CS_SHEARED] > 0.5 or sb[CS_SHEARED] > 0.5:
-        return 0.0, 0.5 * total
-    span = abs(total) + 10.0
-    qa = _values(pa, COUPLER_NPARAM)
-    qb = _values(pb, COUPLER_NPARAM)
-    ua = _values(sa, COUPLER_NSTATE)
-    ub = _values(sb, COUPLER_NSTATE)
-    lo = 0.5 * total - span
-    hi = 0.5 * total + span
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if (coupler_trial_force_tab(qa, ta, na, ua, mid, 1.0)
-                - coupler_trial_force_tab(qb, tb, nb, ub, total - mid, 1.0) >= 0.0):
-            hi = mid
-        else:
-            lo = mid
-    r1 = hi
-    lo = 0.5 * total - span
-    hi = 0.5 * total + span
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if (coupler_trial_force_tab(qa, ta, na, ua, mid, 1.0)
-                - coupler_trial_force_tab(qb, tb, nb, ub, total - mid, 1.0) > 0.0):
-            hi = mid
-        else:
-            lo = mid
-    xa = 0.5 * (r1 + lo)
-    xb = total - xa
-    coupler_commit_tab(pa, ta, na, sa, xa)
-    coupler_commit_tab(pb, tb, nb, sb, xb)
-    if sa[CS_SHEARED] > 0.5 or sb[CS_SHEARED] > 0.5:
-        return 0.0, xa
-    return coupler_trial_force_tab(pa, ta, na, sa, xa, 0.0), xa
+    return coupler_trial_force(pa, ta, na, sa, xa, 0.0), xa
 
 
 @jit

@@ -392,14 +392,14 @@ def interface_forces(p, x, v, ist, f, diag, ifout, work):
         if if_kind[k] == IF_KIND_HEADING:
             # the two heading couplers meet face to face: compression only, never coupled in
             # draft; while they press on each other they are one locked bar pivot to pivot
-            fc, xa = dv.series_coupler_force_tab(cp, dev_tab[k, TB_CPL_A], dev_tab_n[k, TB_CPL_A], sc, cpl_par[k, 1],
-                                                 dev_tab[k, TB_CPL_B], dev_tab_n[k, TB_CPL_B],
-                                                 st[I_CB:I_CB + dv.COUPLER_NSTATE], comp)
+            fc, xa = dv.series_coupler_force(cp, dev_tab[k, TB_CPL_A], dev_tab_n[k, TB_CPL_A], sc, cpl_par[k, 1],
+                                             dev_tab[k, TB_CPL_B], dev_tab_n[k, TB_CPL_B],
+                                             st[I_CB:I_CB + dv.COUPLER_NSTATE], comp)
             fc = max(fc, 0.0)
             st[I_XA] = xa
             bar = comp > 0.0 and sc[dv.CS_SHEARED] < 0.5 and st[I_CB + dv.CS_SHEARED] < 0.5
         else:
-            fc = dv.coupler_force_tab(cp, dev_tab[k, TB_CPL_A], dev_tab_n[k, TB_CPL_A], sc, comp)
+            fc = dv.coupler_force(cp, dev_tab[k, TB_CPL_A], dev_tab_n[k, TB_CPL_A], sc, comp)
             st[I_XA] = comp
             bar = sc[dv.CS_SHEARED] < 0.5
         st[I_CX] = comp
@@ -617,17 +617,17 @@ def _device_energy(p, ist):
         if p.if_kind[k] == IF_KIND_HEADING:
             sb = st[I_CB:I_CB + dv.COUPLER_NSTATE]
             if sa[dv.CS_SHEARED] < 0.5 and sb[dv.CS_SHEARED] < 0.5:  # a broken pair stores nothing
-                s_c += dv.coupler_energy_tab(p.cpl_par[k, 0], p.dev_tab[k, TB_CPL_A], p.dev_tab_n[k, TB_CPL_A], sa,
-                                             st[I_XA])[1]
-                s_c += dv.coupler_energy_tab(p.cpl_par[k, 1], p.dev_tab[k, TB_CPL_B], p.dev_tab_n[k, TB_CPL_B], sb,
-                                             st[I_CX] - st[I_XA])[1]
+                s_c += dv.coupler_energy(p.cpl_par[k, 0], p.dev_tab[k, TB_CPL_A], p.dev_tab_n[k, TB_CPL_A], sa,
+                                         st[I_XA])[1]
+                s_c += dv.coupler_energy(p.cpl_par[k, 1], p.dev_tab[k, TB_CPL_B], p.dev_tab_n[k, TB_CPL_B], sb,
+                                         st[I_CX] - st[I_XA])[1]
             sac = st[I_AC:I_AC + dv.ANTI_CLIMBER_NSTATE]
             ab, stv = dv.anti_climber_energy(p.ac_par[k], sac, st[I_ACX])
             s_a += stv + st[I_ILE]
             a_a += ab + st[I_ILABS]
         else:
-            s_c += dv.coupler_energy_tab(p.cpl_par[k, 0], p.dev_tab[k, TB_CPL_A], p.dev_tab_n[k, TB_CPL_A], sa,
-                                         st[I_XA])[1]
+            s_c += dv.coupler_energy(p.cpl_par[k, 0], p.dev_tab[k, TB_CPL_A], p.dev_tab_n[k, TB_CPL_A], sa,
+                                     st[I_XA])[1]
         s_c += st[I_SWE]
         s_e += dv.car_end_energy(p.ce_par[k], p.dev_tab[k, TB_END], p.dev_tab_n[k, TB_END],
                                  st[I_CE:I_CE + dv.CAR_END_NSTATE], st[I_EX])[1]

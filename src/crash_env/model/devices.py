@@ -167,7 +167,7 @@ def coupler_envelope_curve(coupler) -> tuple[tuple[float, float], ...]:
     elastic unloading: the envelope is the same, the unloading is not Eq. 21's)."""
     p = coupler_params(coupler)
     xs = [0.0, p[_core.CP_SB], p[_core.CP_XTRIG], p[_core.CP_XFULL], p[_core.CP_XOV]]
-    return tuple((float(x), float(_core._coupler_loading(p, x)[0])) for x in xs)
+    return tuple((float(x), float(_core._coupler_loading(p, _core.empty_table(), 0, x)[0])) for x in xs)
 
 
 def anti_climber_params(anti_climber, gap: float = 0.0) -> np.ndarray:
