@@ -52,6 +52,14 @@ TAB_X, TAB_F, TAB_W, TAB_K = 0, 1, 2, 3
 TAB_NCOL = 4
 MAX_TAB_POINTS = 32
 TAB_SIZE = MAX_TAB_POINTS * TAB_NCOL
+
+
+def empty_table() -> np.ndarray:
+    """A table of no points, for a device that follows its built-in law (n = 0: its entries are
+    never read): zeros (TAB_SIZE,), the type of a packed table's row (Packed.dev_tab[k, slot])."""
+    return np.zeros(TAB_SIZE)
+
+
 #: generic law with elastic unloading (tabulated_force): state [d_max, F_max], zeros when new
 TS_DMAX, TS_FMAX = 0, 1
 TAB_NSTATE = 2
@@ -186,9 +194,13 @@ def coupler_derive(p):
     p[CP_XOV] = xov
 
 
-@jit
-def _coupler_loading(p, x):
-    """Loading curve f_lo (docs/model.md 6 default) before overload, 0 <= x <= x_ov: (F [N], work [J])."""
+@jit(inline=True)
+def _coupler_loading(p, tab, n, x):
+    """Loading curve f_lo (docs/model.md 6 default) before overload, 0 <= x <= x_ov: (F [N], work [J]).
+
+    The tube stage is the constant force F_ct (n = 0) or the table (docs/model.md 6a: the tube
+    force over the tube stroke q = x - x_trig, its first force CP_FCT, its last x CP_SCT, CP_XOV
+    set by the packer; n points)."""
     kb = p[CP_KB]
     sb = p[CP_SB]
     fb = kb * sb
@@ -205,22 +217,28 @@ def _coupler_loading(p, x):
         d = x - sb
         return fb + kt * d, w + fb * d + 0.5 * kt * d * d
     w += 0.5 * (fb + fct) * (xtrig - sb)
+    q = min(x, xfull) - xtrig  # the tube stroke used
+    if n == 0:
+        ft = fct
+        wt = fct * q
+    else:
+        ft, wt = table_envelope(tab, n, q)
     if x <= xfull:  # collapse-tube stage
-        return fct, w + fct * (x - xtrig)
-    w += fct * (xfull - xtrig)
+        return ft, w + wt
+    w += wt
     d = x - xfull  # rigid stage
-    return fct + p[CP_KR] * d, w + fct * d + 0.5 * p[CP_KR] * d * d
+    return ft + p[CP_KR] * d, w + ft * d + 0.5 * p[CP_KR] * d * d
 
 
-@jit
-def _coupler_virgin(p, x):
+@jit(inline=True)
+def _coupler_virgin(p, tab, n, x):
     """Virgin curve for any x >= 0 including the instability characteristic: (F, work)."""
     xov = p[CP_XOV]
+    fo, w = _coupler_loading(p, tab, n, min(x, xov))  # shear: the curve stops at x_ov
     if x <= xov or p[CP_MODE] == MODE_SHEAR:
-        return _coupler_loading(p, min(x, xov) if p[CP_MODE] == MODE_SHEAR else x)
+        return fo, w
     # instability (paper Fig. 8 lost; shape of Zhang et al. 2023): from the overload force a
     # linear drop to residual_ratio * F_ov over drop_stroke, then a constant residual force
-    fo, w = _coupler_loading(p, xov)
     fr = p[CP_RES] * fo
     ld = p[CP_LD]
     d = x - xov
@@ -261,10 +279,11 @@ def _coupler_below(p, dmax, fmax, tube, buckled, x):
     return kb * (x - tube)  # draft side, symmetric linear, no failure in tension
 
 
-@jit
-def coupler_trial_force(p, s, x, cap):
+@jit(inline=True)
+def coupler_trial_force(p, tab, n, s, x, cap):
     """Coupler force [N] at compression x [m] for state s, without changing s.
 
+    tab, n: the tabulated tube (:func:`_coupler_loading`; n = 0: none, tab not read).
     ``cap`` > 0.5: a non-sheared coupler past its shearing compression returns the shearing force
     instead of 0 (used by the series solver to keep the split monotone).
     """
@@ -274,13 +293,13 @@ def coupler_trial_force(p, s, x, cap):
     if x > dmax:
         if p[CP_MODE] == MODE_SHEAR and x > p[CP_XOV]:
             return p[CP_FOV] if cap > 0.5 else 0.0
-        f, _ = _coupler_virgin(p, x)
+        f, _ = _coupler_virgin(p, tab, n, x)
         return f
     return _coupler_below(p, dmax, s[CS_FMAX], s[CS_TUBE], s[CS_BUCKLED], x)
 
 
 @jit
-def coupler_commit(p, s, x):
+def coupler_commit(p, tab, n, s, x):
     """Update the memory of state s for compression x [m] (d_max, F_max, p, flags only grow)."""
     if s[CS_SHEARED] > 0.5 or x <= s[CS_DMAX]:
         return
@@ -290,7 +309,7 @@ def coupler_commit(p, s, x):
         s[CS_FMAX] = p[CP_FOV]
         s[CS_TUBE] = _coupler_tube(p, p[CP_XOV])
         return
-    f, _ = _coupler_virgin(p, x)
+    f, _ = _coupler_virgin(p, tab, n, x)
     s[CS_DMAX] = x
     s[CS_FMAX] = f
     s[CS_TUBE] = _coupler_tube(p, x)
@@ -299,18 +318,19 @@ def coupler_commit(p, s, x):
 
 
 @jit
-def coupler_force(p, s, x):
+def coupler_force(p, tab, n, s, x):
     """Composite-curve coupler force [N] at compression x [m]; updates state s in place.
 
-    p: (COUPLER_NPARAM,) from ``model.devices.coupler_params``; s: (COUPLER_NSTATE,) zeros when
-    new. Loading beyond d_max follows f_lo (buffer k_b, transition k_t, tube F_ct, rigid k_r);
+    p: (COUPLER_NPARAM,) from ``model.devices.coupler_params``; tab, n: its tabulated tube
+    (docs/model.md 6a; n = 0: the constant tube force, tab not read); s: (COUPLER_NSTATE,) zeros
+    when new. Loading beyond d_max follows f_lo (buffer k_b, transition k_t, tube F_ct, rigid k_r);
     below d_max Eq. 21's max(F_un, f_ut), the same path for unloading and reloading, so a
     velocity reversal gives neither a jump nor chatter. Tension: draft side k_b (x - p).
     Overload (virgin curve reaching CP_FOV): shear-off (force 0 for good) or the instability
     characteristic (drop to the residual level, unload/reload with k_r).
     """
-    coupler_commit(p, s, x)
-    return coupler_trial_force(p, s, x, 0.0)
+    coupler_commit(p, tab, n, s, x)
+    return coupler_trial_force(p, tab, n, s, x, 0.0)
 
 
 @jit
@@ -333,7 +353,7 @@ def _coupler_below_integral(p, dmax, fmax, tube, buckled, y):
 
 
 @jit
-def coupler_energy(p, s, x):
+def coupler_energy(p, tab, n, s, x):
     """(absorbed [J], stored [J]) of a coupler with state s (already committed) at compression x.
 
     absorbed = work of the virgin curve up to d_max minus the elastic energy recoverable from
@@ -342,7 +362,7 @@ def coupler_energy(p, s, x):
     stored = integral of the current path from its zero-force point to x.
     """
     dmax = s[CS_DMAX]
-    _, wv = _coupler_virgin(p, dmax)
+    _, wv = _coupler_virgin(p, tab, n, dmax)
     if s[CS_SHEARED] > 0.5:
         return wv, 0.0
     fmax = s[CS_FMAX]
@@ -353,10 +373,11 @@ def coupler_energy(p, s, x):
 
 
 @jit
-def series_coupler_force(pa, sa, pb, sb, total):
+def series_coupler_force(pa, ta, na, sa, pb, tb, nb, sb, total):
     """Two couplers in series (the heading couplers of the colliding trains).
 
-    total: compression of the pair [m]. Finds the split x_a + x_b = total with
+    ta, na / tb, nb: their tabulated tubes (:func:`coupler_force`; n = 0: none). total:
+    compression of the pair [m]. Finds the split x_a + x_b = total with
     F_a(x_a) = F_b(x_b) on the current paths (an internal massless node), commits both states and
     returns (F [N], x_a [m]). g(x_a) = F_a(x_a) - F_b(total - x_a) is non-decreasing (shear is
     capped at the shearing force during the solve), so two bisections (60 halvings each) find
@@ -368,197 +389,45 @@ def series_coupler_force(pa, sa, pb, sb, total):
         return 0.0, 0.5 * total
     span = abs(total) + 10.0
     # the solve reads parameters and states as tuples (values, not arrays): the same law on the
-    # same numbers, without an atomic reference count in and out of each of its 240 evaluations
+    # same numbers, without an atomic reference count in and out of each of its 120-240 evaluations
     qa = _values(pa, COUPLER_NPARAM)
     qb = _values(pb, COUPLER_NPARAM)
     ua = _values(sa, COUPLER_NSTATE)
     ub = _values(sb, COUPLER_NSTATE)
-    # the two bisections (lower end: smallest x with g(x) >= 0; upper end: largest x with
-    # g(x) <= 0) take the same branch wherever g(mid) != 0, so they share each evaluation until
-    # the first mid with g(mid) == 0 (a shared plateau) and go on apart from there
+    # lower end (1): smallest x with g(x) >= 0; upper end (2): largest x with g(x) <= 0. The two
+    # take the same branch wherever g(mid) != 0, so while their intervals are one, one evaluation
+    # serves both; from the first mid with g(mid) == 0 (a shared plateau) on they go apart, turn
+    # about. One evaluation site in the loop (the law is inlined: one copy of it, not two)
     lo = 0.5 * total - span
     hi = 0.5 * total + span
     lo2 = lo
     hi2 = hi
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        g = coupler_trial_force(qa, ua, mid, 1.0) - coupler_trial_force(qb, ub, total - mid, 1.0)
-        if lo2 != lo or hi2 != hi:
-            mid2 = 0.5 * (lo2 + hi2)
-            g2 = coupler_trial_force(qa, ua, mid2, 1.0) - coupler_trial_force(qb, ub, total - mid2, 1.0)
-        else:
-            mid2 = mid
-            g2 = g
-        if g >= 0.0:
-            hi = mid
-        else:
-            lo = mid
-        if g2 > 0.0:
-            hi2 = mid2
-        else:
-            lo2 = mid2
+    n1 = 0
+    n2 = 0
+    while n1 < 60 or n2 < 60:
+        joined = n1 == n2 and lo == lo2 and hi == hi2
+        first = n1 < 60 and (joined or n2 >= 60 or n1 <= n2)
+        mid = 0.5 * (lo + hi) if first else 0.5 * (lo2 + hi2)
+        g = coupler_trial_force(qa, ta, na, ua, mid, 1.0) - coupler_trial_force(qb, tb, nb, ub, total - mid, 1.0)
+        if first:
+            if g >= 0.0:
+                hi = mid
+            else:
+                lo = mid
+            n1 += 1
+        if joined or not first:
+            if g > 0.0:
+                hi2 = mid
+            else:
+                lo2 = mid
+            n2 += 1
     xa = 0.5 * (hi + lo2)
     xb = total - xa
-    coupler_commit(pa, sa, xa)
-    coupler_commit(pb, sb, xb)
+    coupler_commit(pa, ta, na, sa, xa)
+    coupler_commit(pb, tb, nb, sb, xb)
     if sa[CS_SHEARED] > 0.5 or sb[CS_SHEARED] > 0.5:
         return 0.0, xa
-    return coupler_trial_force(pa, sa, xa, 0.0), xa
-
-
-# ---- couplers with a tabulated collapse tube (docs/model.md 6a) -------------------------------
-# The same law as above with the tube stage read from a table of the tube force over the tube
-# stroke q = x - x_trig (its first force CP_FCT, its last x CP_SCT; CP_XOV set by the packer);
-# n = 0: no table, the built-in law itself. Unloading and reloading are Eq. 21's (the buffer's
-# unloading ratio and k_t / k_r), the tube stroke consumed p is the memory as before.
-@jit
-def _coupler_loading_tab(p, tab, n, x):
-    """f_lo of a coupler whose tube stage follows the table (n points; n = 0: built-in)."""
-    if n == 0:
-        return _coupler_loading(p, x)
-    kb = p[CP_KB]
-    sb = p[CP_SB]
-    fb = kb * sb
-    kt = p[CP_KT]
-    fct = p[CP_FCT]
-    xtrig = p[CP_XTRIG]
-    xfull = p[CP_XFULL]
-    if x <= 0.0:
-        return 0.0, 0.0
-    if x <= sb:
-        return kb * x, 0.5 * kb * x * x
-    w = 0.5 * fb * sb
-    if x <= xtrig:
-        d = x - sb
-        return fb + kt * d, w + fb * d + 0.5 * kt * d * d
-    w += 0.5 * (fb + fct) * (xtrig - sb)
-    if x <= xfull:  # collapse-tube stage: the table at the tube stroke
-        ft, wt = table_envelope(tab, n, x - xtrig)
-        return ft, w + wt
-    ft, wt = table_envelope(tab, n, xfull - xtrig)
-    w += wt
-    d = x - xfull
-    return ft + p[CP_KR] * d, w + ft * d + 0.5 * p[CP_KR] * d * d
-
-
-@jit
-def _coupler_virgin_tab(p, tab, n, x):
-    """:func:`_coupler_virgin` with the tabulated tube."""
-    xov = p[CP_XOV]
-    if x <= xov or p[CP_MODE] == MODE_SHEAR:
-        return _coupler_loading_tab(p, tab, n, min(x, xov) if p[CP_MODE] == MODE_SHEAR else x)
-    fo, w = _coupler_loading_tab(p, tab, n, xov)
-    fr = p[CP_RES] * fo
-    ld = p[CP_LD]
-    d = x - xov
-    if d <= ld:
-        f = fo - (fo - fr) * d / ld
-        return f, w + 0.5 * (fo + f) * d
-    return fr, w + 0.5 * (fo + fr) * ld + fr * (d - ld)
-
-
-@jit
-def coupler_trial_force_tab(p, tab, n, s, x, cap):
-    """:func:`coupler_trial_force` with the tabulated tube (n = 0: the built-in law)."""
-    if s[CS_SHEARED] > 0.5:
-        return 0.0
-    dmax = s[CS_DMAX]
-    if x > dmax:
-        if p[CP_MODE] == MODE_SHEAR and x > p[CP_XOV]:
-            return p[CP_FOV] if cap > 0.5 else 0.0
-        f, _ = _coupler_virgin_tab(p, tab, n, x)
-        return f
-    return _coupler_below(p, dmax, s[CS_FMAX], s[CS_TUBE], s[CS_BUCKLED], x)
-
-
-@jit
-def coupler_commit_tab(p, tab, n, s, x):
-    """:func:`coupler_commit` with the tabulated tube."""
-    if s[CS_SHEARED] > 0.5 or x <= s[CS_DMAX]:
-        return
-    if p[CP_MODE] == MODE_SHEAR and x > p[CP_XOV]:
-        s[CS_SHEARED] = 1.0
-        s[CS_DMAX] = p[CP_XOV]
-        s[CS_FMAX] = p[CP_FOV]
-        s[CS_TUBE] = _coupler_tube(p, p[CP_XOV])
-        return
-    f, _ = _coupler_virgin_tab(p, tab, n, x)
-    s[CS_DMAX] = x
-    s[CS_FMAX] = f
-    s[CS_TUBE] = _coupler_tube(p, x)
-    if x > p[CP_XOV]:
-        s[CS_BUCKLED] = 1.0
-
-
-@jit
-def coupler_force_tab(p, tab, n, s, x):
-    """:func:`coupler_force` with the tabulated tube: commits s, returns the force [N]."""
-    if n == 0:  # the built-in law's own code: a device without a table costs one test
-        return coupler_force(p, s, x)
-    coupler_commit_tab(p, tab, n, s, x)
-    return coupler_trial_force_tab(p, tab, n, s, x, 0.0)
-
-
-@jit
-def coupler_energy_tab(p, tab, n, s, x):
-    """:func:`coupler_energy` with the tabulated tube: (absorbed [J], stored [J])."""
-    if n == 0:
-        return coupler_energy(p, s, x)
-    dmax = s[CS_DMAX]
-    _, wv = _coupler_virgin_tab(p, tab, n, dmax)
-    if s[CS_SHEARED] > 0.5:
-        return wv, 0.0
-    fmax = s[CS_FMAX]
-    tube = s[CS_TUBE]
-    b = s[CS_BUCKLED]
-    absorbed = wv - _coupler_below_integral(p, dmax, fmax, tube, b, dmax)
-    return absorbed, _coupler_below_integral(p, dmax, fmax, tube, b, min(x, dmax))
-
-
-@jit
-def series_coupler_force_tab(pa, ta, na, sa, pb, tb, nb, sb, total):
-    """:func:`series_coupler_force` for two couplers with tabulated tubes (the same split rule;
-    the tables are read as arrays, the parameters and states as tuples). Neither with a table:
-    :func:`series_coupler_force` itself."""
-    if na == 0 and nb == 0:
-        return series_coupler_force(pa, sa, pb, sb, total)
-    if sa[CS_SHEARED] > 0.5 or sb[CS_SHEARED] > 0.5:
-        return 0.0, 0.5 * total
-    span = abs(total) + 10.0
-    qa = _values(pa, COUPLER_NPARAM)
-    qb = _values(pb, COUPLER_NPARAM)
-    ua = _values(sa, COUPLER_NSTATE)
-    ub = _values(sb, COUPLER_NSTATE)
-    lo = 0.5 * total - span  # the two bisections share their evaluations (series_coupler_force)
-    hi = 0.5 * total + span
-    lo2 = lo
-    hi2 = hi
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        g = (coupler_trial_force_tab(qa, ta, na, ua, mid, 1.0)
-             - coupler_trial_force_tab(qb, tb, nb, ub, total - mid, 1.0))
-        if lo2 != lo or hi2 != hi:
-            mid2 = 0.5 * (lo2 + hi2)
-            g2 = (coupler_trial_force_tab(qa, ta, na, ua, mid2, 1.0)
-                  - coupler_trial_force_tab(qb, tb, nb, ub, total - mid2, 1.0))
-        else:
-            mid2 = mid
-            g2 = g
-        if g >= 0.0:
-            hi = mid
-        else:
-            lo = mid
-        if g2 > 0.0:
-            hi2 = mid2
-        else:
-            lo2 = mid2
-    xa = 0.5 * (hi + lo2)
-    xb = total - xa
-    coupler_commit_tab(pa, ta, na, sa, xa)
-    coupler_commit_tab(pb, tb, nb, sb, xb)
-    if sa[CS_SHEARED] > 0.5 or sb[CS_SHEARED] > 0.5:
-        return 0.0, xa
-    return coupler_trial_force_tab(pa, ta, na, sa, xa, 0.0), xa
+    return coupler_trial_force(pa, ta, na, sa, xa, 0.0), xa
 
 
 @jit
@@ -765,7 +634,7 @@ ANTI_CLIMBER_NSTATE = 7
 
 
 @jit
-def _anti_climber_loading(p, x):
+def _anti_climber_eq22(p, x):
     """Eq. 22 (anti-climber), restored: (F [N], work [J]) on the virgin path."""
     dg = p[AP_DG]
     ka = p[AP_KA]
@@ -791,18 +660,33 @@ def anti_climber_overlap(p, dz):
     return max(0.0, 1.0 - abs(dz) / p[AP_H])
 
 
-@jit
-def _anti_climber_plastic(p, x):
-    """Plastic work [J] of the Eq. 22 virgin path up to x: its work less the elastic energy
+@jit(inline=True)
+def _anti_climber_loading(p, tab, n, x):
+    """The anti-climber pair's virgin path (F [N], work [J]): Eq. 22 (n = 0), or beyond the gap d_g
+    the table (docs/model.md 6a: x_0 = 0, F_0 = 0), its stroke used up at d_g + its last x."""
+    if n == 0:
+        return _anti_climber_eq22(p, x)
+    dg = p[AP_DG]
+    if x <= dg:
+        return 0.0, 0.0
+    return table_envelope(tab, n, x - dg)
+
+
+@jit(inline=True)
+def _anti_climber_plastic(p, tab, n, x):
+    """Plastic work [J] of the virgin path up to x: its work less the elastic energy
     recoverable from there (unloading with k_a)."""
-    f, w = _anti_climber_loading(p, x)
+    f, w = _anti_climber_loading(p, tab, n, x)
     return w - 0.5 * f * f / p[AP_KA]
 
 
 @jit
-def anti_climber_force(p, s, x, phi):
+def anti_climber_force(p, tab, n, s, x, phi):
     """Anti-climber force [N] at face approach x [m] with plate overlap fraction phi (Eq. 22,
     the engaged share of the plates); plastic; updates s in place.
+
+    tab, n: the pair's tabulated crush curve (docs/model.md 6a; n = 0: none, Eq. 22, and tab is
+    not read): the virgin path beyond the gap d_g, unloading and reloading as below.
 
     The force is phi times Eq. 22's: only the rows of teeth that overlap carry load, so a pair
     offset vertically by a third of its plate height crushes at two thirds of its steady force.
@@ -817,8 +701,8 @@ def anti_climber_force(p, s, x, phi):
     """
     s[AS_PHI] = phi
     if x > s[AS_DMAX]:
-        f, _ = _anti_climber_loading(p, x)
-        s[AS_ABS] += phi * (_anti_climber_plastic(p, x) - _anti_climber_plastic(p, s[AS_DMAX]))
+        f, _ = _anti_climber_loading(p, tab, n, x)
+        s[AS_ABS] += phi * (_anti_climber_plastic(p, tab, n, x) - _anti_climber_plastic(p, tab, n, s[AS_DMAX]))
         s[AS_DMAX] = x
         s[AS_FMAX] = f
         return phi * f
@@ -872,11 +756,14 @@ def anti_climber_interlock_energy(p, s, dz):
 # ---------------------------------------------------------------------------------------------
 # Stops (Eq. 23)
 # ---------------------------------------------------------------------------------------------
-@jit
-def anti_climber_bottom(p):
-    """Face approach [m] at which the anti-climber's stroke is used up (d_g + d_u + d_s): beyond
-    it the anti-climber is a solid block on the crush zone, in series with it."""
-    return p[AP_DG] + p[AP_FS] / p[AP_KA] + p[AP_DS]
+@jit(inline=True)
+def anti_climber_bottom(p, tab, n):
+    """Face approach [m] at which the anti-climber's stroke is used up (Eq. 22: d_g + d_u + d_s; a
+    table: d_g + its last x): beyond it the anti-climber is a solid block on the crush zone, in
+    series with it."""
+    if n == 0:
+        return p[AP_DG] + p[AP_FS] / p[AP_KA] + p[AP_DS]
+    return p[AP_DG] + tab[(n - 1) * TAB_NCOL + TAB_X]
 
 
 @jit
@@ -886,9 +773,10 @@ def anti_climber_in_window(p, dz):
 
 
 @jit
-def anti_climber_series(p, s, face_approach, end_approach, crush_max, dz):
+def anti_climber_series(p, tab, n, s, face_approach, end_approach, crush_max, dz):
     """The anti-climber pair in series with the cab crush zone behind it; updates s.
 
+    tab, n: its tabulated crush curve (:func:`anti_climber_force`; n = 0: Eq. 22).
     face_approach: approach of the two faces [m]; end_approach: of the end planes beyond first
     touch [m]; crush_max: the crush zone's largest deformation so far [m]; dz: vertical offset of
     the faces [m]. Out of the plate window the faces carry nothing and whatever the pair stored is
@@ -901,66 +789,11 @@ def anti_climber_series(p, s, face_approach, end_approach, crush_max, dz):
     if not anti_climber_in_window(p, dz):
         s[AS_PHI] = 0.0
         return 0.0, -1e300, s[AS_DMAX] - s[AS_FMAX] / p[AP_KA]
-    xb = anti_climber_bottom(p)
+    xb = anti_climber_bottom(p, tab, n)
     stack = face_approach - xb
     xcz = max(crush_max, end_approach, stack, 0.0)
     xac = min(face_approach - xcz, xb)
-    return anti_climber_force(p, s, xac, anti_climber_overlap(p, dz)), stack, xac
-
-
-# ---- anti-climbers with a tabulated crush curve (docs/model.md 6a) ----------------------------
-# The pair's envelope beyond the gap d_g is the table (x_0 = 0, F_0 = 0; n = 0: Eq. 22 itself),
-# its stroke used up at d_g + the table's last x; unloading and reloading with k_a as above.
-@jit(inline=True)
-def _anti_climber_loading_tab(p, tab, n, x):
-    if n == 0:
-        return _anti_climber_loading(p, x)
-    dg = p[AP_DG]
-    if x <= dg:
-        return 0.0, 0.0
-    return table_envelope(tab, n, x - dg)
-
-
-@jit(inline=True)
-def _anti_climber_plastic_tab(p, tab, n, x):
-    f, w = _anti_climber_loading_tab(p, tab, n, x)
-    return w - 0.5 * f * f / p[AP_KA]
-
-
-@jit
-def anti_climber_force_tab(p, tab, n, s, x, phi):
-    """:func:`anti_climber_force` on the tabulated envelope (n = 0: Eq. 22)."""
-    s[AS_PHI] = phi
-    if x > s[AS_DMAX]:
-        f, _ = _anti_climber_loading_tab(p, tab, n, x)
-        s[AS_ABS] += phi * (_anti_climber_plastic_tab(p, tab, n, x) - _anti_climber_plastic_tab(p, tab, n, s[AS_DMAX]))
-        s[AS_DMAX] = x
-        s[AS_FMAX] = f
-        return phi * f
-    return phi * max(0.0, s[AS_FMAX] - p[AP_KA] * (s[AS_DMAX] - x))
-
-
-@jit(inline=True)
-def anti_climber_bottom_tab(p, tab, n):
-    """:func:`anti_climber_bottom` of a tabulated anti-climber: d_g + the table's last x."""
-    if n == 0:
-        return anti_climber_bottom(p)
-    return p[AP_DG] + tab[(n - 1) * TAB_NCOL + TAB_X]
-
-
-@jit
-def anti_climber_series_tab(p, tab, n, s, face_approach, end_approach, crush_max, dz):
-    """:func:`anti_climber_series` with the tabulated envelope (n = 0: Eq. 22)."""
-    if n == 0:
-        return anti_climber_series(p, s, face_approach, end_approach, crush_max, dz)
-    if not anti_climber_in_window(p, dz):
-        s[AS_PHI] = 0.0
-        return 0.0, -1e300, s[AS_DMAX] - s[AS_FMAX] / p[AP_KA]
-    xb = anti_climber_bottom_tab(p, tab, n)
-    stack = face_approach - xb
-    xcz = max(crush_max, end_approach, stack, 0.0)
-    xac = min(face_approach - xcz, xb)
-    return anti_climber_force_tab(p, tab, n, s, xac, anti_climber_overlap(p, dz)), stack, xac
+    return anti_climber_force(p, tab, n, s, xac, anti_climber_overlap(p, dz)), stack, xac
 
 
 @jit
@@ -1111,13 +944,6 @@ def _car_end_envelope(k, ppk, eta, ltr, zone, ks, x):
     return eta * ppk + fs, w + eta * ppk * (x - xt1 - ltr) + ws
 
 
-@jit
-def car_end_contact(p, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scratch, out):
-    """:func:`car_end_contact_tab` without a table: the built-in law (Eq. 10)."""
-    car_end_contact_tab(p, np.zeros(TAB_NCOL), 0, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scratch,
-                        out)
-
-
 @jit(inline=True)
 def _table_steepest(tab, n):
     """Steepest slope of a table's segments [N/m]."""
@@ -1128,10 +954,11 @@ def _table_steepest(tab, n):
 
 
 @jit
-def car_end_contact_tab(p, tab, n, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scratch, out):
+def car_end_contact(p, tab, n, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, vz, s, scratch, out):
     """Car-end contact force (Eq. 10) on the overlap of two crush sections; updates s, fills out.
 
-    tab, n: the pair's tabulated crush curve (docs/model.md 6a; n = 0: none). With one, the
+    tab, n: the pair's tabulated crush curve (docs/model.md 6a; n = 0: none, Eq. 10, and tab is
+    not read). With one, the
     envelope is the curve times the overlap's share of the reference overlap (A / A_ref, as
     P_max), and the elastic branch's stiffness is K_el, at least the steepest slope of that
     scaled curve (so unloading never lies above loading); lambda and eta's velocity factors
@@ -1193,9 +1020,9 @@ def car_end_contact_tab(p, tab, n, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, 
     s[ES_PPEAK] = ppk
     if x > s[ES_XMAX]:
         s[ES_XMAX] = x
-        pn, _ = _car_end_envelope_tab(p, tab, n, k, ppk, s[ES_ETA], x)
+        pn, _ = _car_end_loading(p, tab, n, k, ppk, s[ES_ETA], x)
     else:
-        pm, _ = _car_end_envelope_tab(p, tab, n, k, ppk, s[ES_ETA], s[ES_XMAX])
+        pm, _ = _car_end_loading(p, tab, n, k, ppk, s[ES_ETA], s[ES_XMAX])
         pn = min(max(0.0, pm - k * (s[ES_XMAX] - x) + p[EP_DAMP] * math.sqrt(k) * xdot), pm)
     out[EO_P] = pn
     vt2 = vy * vy + vz * vz
@@ -1206,7 +1033,7 @@ def car_end_contact_tab(p, tab, n, poly_a, na, poly_b, nb, dy, dz, x, xdot, vy, 
 
 
 @jit(inline=True)
-def _car_end_envelope_tab(p, tab, n, k, ppk, eta, x):
+def _car_end_loading(p, tab, n, k, ppk, eta, x):
     """The car-end envelope (P, work): Eq. 10's (n = 0) or the tabulated curve scaled by the
     overlap's share ppk / P_max = A / A_ref."""
     if n == 0:
@@ -1219,25 +1046,15 @@ def _car_end_envelope_tab(p, tab, n, k, ppk, eta, x):
 
 
 @jit
-def car_end_energy_tab(p, tab, n, s, x):
-    """:func:`car_end_energy` of a contact with a tabulated crush curve (n = 0: Eq. 10)."""
-    if s[ES_STARTED] < 0.5 or s[ES_K] <= 0.0:
-        return 0.0, 0.0
-    k = s[ES_K]
-    pm, w = _car_end_envelope_tab(p, tab, n, k, s[ES_PPEAK], s[ES_ETA], s[ES_XMAX])
-    pn = max(0.0, pm - k * (s[ES_XMAX] - x))
-    return w - 0.5 * pm * pm / k, 0.5 * pn * pn / k
-
-
-@jit
-def car_end_energy(p, s, x):
+def car_end_energy(p, tab, n, s, x):
     """(absorbed [J], stored [J]) of the car-end crush at crush x, with the stiffness and peak of
     the last call (exact while the overlap does not change): stored is the elastic branch's
-    spring energy. Friction work and the contact damper's are not included (the time loop books
-    the work done on the ends, so the damper's lands in what they absorbed)."""
+    spring energy. tab, n: as for :func:`car_end_contact`. Friction work and the contact
+    damper's are not included (the time loop books the work done on the ends, so the damper's
+    lands in what they absorbed)."""
     if s[ES_STARTED] < 0.5 or s[ES_K] <= 0.0:
         return 0.0, 0.0
     k = s[ES_K]
-    pm, w = _car_end_envelope(k, s[ES_PPEAK], s[ES_ETA], p[EP_LTR], p[EP_ZONE], p[EP_KSURV], s[ES_XMAX])
+    pm, w = _car_end_loading(p, tab, n, k, s[ES_PPEAK], s[ES_ETA], s[ES_XMAX])
     pn = max(0.0, pm - k * (s[ES_XMAX] - x))
     return w - 0.5 * pm * pm / k, 0.5 * pn * pn / k
