@@ -128,7 +128,7 @@ class InterfaceResult:
     #: smallest vertical overlap of the anti-climber plates while their faces stood at contact
     #: distance [m] (heading interface; None elsewhere or when the faces never met)
     anti_climber_overlap: float | None
-    coupler_overload: str  #: "none", "sheared" or "buckled"
+    coupler_overload: str  #: "none", "sheared", "buckled" or "omitted" (out of play: partner obstacle)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "kind": self.kind, "loaded": self.loaded, "offset_at_load_m": self.offset_at_load,
@@ -774,6 +774,8 @@ def _result(config: Config, packed, info: PackInfo, ist, hist, acc, lift, inf, w
         vehicles.append(VehicleResult(names[c], car.side, car.index, ind, idx, vehicle_safety_score(idx), in_tcss,
                                       ends))
     overload = ["sheared" if m.sheared else "buckled" if m.buckled else "none" for m in memory]
+    if obstacle is not None:  # the coupler does not meet an obstacle (docs/model.md 8b): it is out of play
+        overload = ["omitted" if itf.kind == "heading" else o for itf, o in zip(layout.interfaces, overload)]
     itf_results = []
     plate = config.devices.anti_climber.plate_height
     for k, (itf, m) in enumerate(zip(layout.interfaces, memory)):

@@ -78,7 +78,7 @@ def test_collision_momentum_and_plastic_bounds():
     r, packed, info, _, _ = _run(cfg)
     assert r.status in ("end_time", "collision_over")
     p = r.history.series["momentum/x"]
-    assert np.max(np.abs(p - p[0])) <= 1e-3 * abs(p[0])
+    assert np.max(np.abs(p - p[0])) <= 1e-9 * abs(p[0])  # measured 5e-15
     cars = info.layout.cars
     M = sum(float(np.sum(packed.mass[c] * info.v0[c] * info.v0[c])) / v0**2 for c, car in enumerate(cars)
             if car.side == "moving")
@@ -91,6 +91,7 @@ def test_collision_momentum_and_plastic_bounds():
     assert abs(r.energy["balance_error"]) < 1e-3
     assert r.verdicts["override"].note.startswith("within the moving unit only")
     assert all(v.name != "standing obstacle" or not v.in_tcss for v in r.vehicles)
+    assert r.coupler_overload[[i.kind for i in info.layout.interfaces].index("heading")] == "omitted"
 
 
 def test_series_path_two_springs_and_localisation():
