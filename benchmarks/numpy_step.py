@@ -359,14 +359,16 @@ def _interfaces(p, x, v, ist, f):
         sc = st[L.I_CA:L.I_CA + dv.COUPLER_NSTATE]
         cp = cpl[0]
         if heading_if:  # heading pair in series, compression only; one locked bar while pressed
-            fc, xa = dv.series_coupler_force(cp, p.dev_tab[k, L.TB_CPL_A], int(p.dev_tab_n[k, L.TB_CPL_A]), sc, cpl[1],
-                                             p.dev_tab[k, L.TB_CPL_B], int(p.dev_tab_n[k, L.TB_CPL_B]),
+            fc, xa = dv.series_coupler_force(cp, p.dev_tab[k, L.TB_CPL_A], int(p.dev_tab_n[k, L.TB_CPL_A]), p.dev_buf[k, 0],
+                                             int(p.dev_buf_n[k, 0]), sc, cpl[1], p.dev_tab[k, L.TB_CPL_B],
+                                             int(p.dev_tab_n[k, L.TB_CPL_B]), p.dev_buf[k, 1], int(p.dev_buf_n[k, 1]),
                                              st[L.I_CB:L.I_CB + dv.COUPLER_NSTATE], comp)
             fc = max(fc, 0.0)
             st[L.I_XA] = xa
             bar = comp > 0.0 and sc[dv.CS_SHEARED] < 0.5 and st[L.I_CB + dv.CS_SHEARED] < 0.5
         else:
-            fc = dv.coupler_force(cp, p.dev_tab[k, L.TB_CPL_A], int(p.dev_tab_n[k, L.TB_CPL_A]), sc, comp)
+            fc = dv.coupler_force(cp, p.dev_tab[k, L.TB_CPL_A], int(p.dev_tab_n[k, L.TB_CPL_A]), p.dev_buf[k, 0],
+                                  int(p.dev_buf_n[k, 0]), sc, comp)
             st[L.I_XA] = comp
             bar = sc[dv.CS_SHEARED] < 0.5
         st[L.I_CX] = comp

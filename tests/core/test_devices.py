@@ -26,7 +26,7 @@ def _drive(force, p, s, path):
 
 
 def _builtin_coupler(p, s, x):
-    return cd.coupler_force(p, T0, 0, s, x)
+    return cd.coupler_force(p, T0, 0, T0, 0, s, x)
 
 
 def _path(points, step=2e-4):
@@ -55,7 +55,7 @@ def test_coupler_cycle_area_equals_analytic_loop(dev, paper_config):
     f = _drive(_builtin_coupler, p, s, x)
     assert f[-1] == pytest.approx(0.0, abs=1e-6)
     assert _work(x, f) == pytest.approx(loop.area, rel=1e-5)
-    absorbed, stored = cd.coupler_energy(p, T0, 0, s, pt)
+    absorbed, stored = cd.coupler_energy(p, T0, 0, T0, 0, s, pt)
     assert absorbed == pytest.approx(loop.area, rel=1e-10)
     assert stored == pytest.approx(0.0, abs=1e-6)
     assert s[cd.CS_TUBE] == pytest.approx(pt, rel=1e-12)
@@ -65,7 +65,7 @@ def test_coupler_cycle_area_equals_analytic_loop(dev, paper_config):
     k = int(np.argmax(x))  # the unloading leg, reversed to increasing x
     assert np.allclose(f2, np.interp(x2, x[k:][::-1], f[k:][::-1]), rtol=0, atol=fct * 1e-3)
     assert s[cd.CS_TUBE] == pytest.approx(pt, rel=1e-12)
-    assert cd.coupler_energy(p, T0, 0, s, d)[0] == pytest.approx(loop.area, rel=1e-10)  # reload adds nothing
+    assert cd.coupler_energy(p, T0, 0, T0, 0, s, d)[0] == pytest.approx(loop.area, rel=1e-10)  # reload adds nothing
 
 
 @pytest.mark.parametrize("which", ["heading_coupler", "intermediate_coupler"])
@@ -87,7 +87,7 @@ def test_coupler_energy_identity_random_path(dev, which):
         # law assigns exactly (to x_ov): compare with the work up to the last loaded sample.
         i = int(np.argmax(s[cd.CS_SHEARED] * (f == 0) * (x > xov)))
         w = _work(x[:i], f[:i]) + 0.5 * f[i - 1] * (xov - x[i - 1])
-    absorbed, stored = cd.coupler_energy(p, T0, 0, s, x[-1])
+    absorbed, stored = cd.coupler_energy(p, T0, 0, T0, 0, s, x[-1])
     assert absorbed + stored == pytest.approx(w, rel=2e-5)
     assert absorbed > 0
 
@@ -96,13 +96,13 @@ def test_coupler_energy_identity_at_intermediate_points(dev):
     p, s = dev.intermediate_coupler, md.new_coupler_state()
     x = _path([0.0, 0.25, 0.08, 0.3, -0.02, 0.32, 0.2], step=5e-5)
     w = 0.0
-    f_prev = cd.coupler_force(p, T0, 0, s, x[0])
+    f_prev = cd.coupler_force(p, T0, 0, T0, 0, s, x[0])
     for k in range(1, len(x)):
-        fk = cd.coupler_force(p, T0, 0, s, x[k])
+        fk = cd.coupler_force(p, T0, 0, T0, 0, s, x[k])
         w += 0.5 * (fk + f_prev) * (x[k] - x[k - 1])
         f_prev = fk
         if k % 997 == 0:
-            a, st = cd.coupler_energy(p, T0, 0, s, x[k])
+            a, st = cd.coupler_energy(p, T0, 0, T0, 0, s, x[k])
             assert a + st == pytest.approx(w, rel=1e-5, abs=1.0)
             assert st >= 0
 
@@ -123,25 +123,25 @@ def test_velocity_reversal_no_jump_no_chatter(dev):
 
 def test_tube_stroke_irreversible(dev):
     p, s = dev.intermediate_coupler, md.new_coupler_state()
-    cd.coupler_force(p, T0, 0, s, 0.25)
+    cd.coupler_force(p, T0, 0, T0, 0, s, 0.25)
     used = s[cd.CS_TUBE]
     assert used > 0.1
     for x in (0.2, 0.0, -0.05, 0.1, 0.25):
-        cd.coupler_force(p, T0, 0, s, x)
+        cd.coupler_force(p, T0, 0, T0, 0, s, x)
         assert s[cd.CS_TUBE] == used
-    cd.coupler_force(p, T0, 0, s, 0.3)
+    cd.coupler_force(p, T0, 0, T0, 0, s, 0.3)
     assert s[cd.CS_TUBE] == pytest.approx(used + 0.05, rel=1e-12)
     # tube energy F_ct * p is inside the absorbed energy
-    assert cd.coupler_energy(p, T0, 0, s, 0.3)[0] > p[cd.CP_FCT] * s[cd.CS_TUBE]
+    assert cd.coupler_energy(p, T0, 0, T0, 0, s, 0.3)[0] > p[cd.CP_FCT] * s[cd.CS_TUBE]
 
 
 def test_shear_off_is_for_good(dev):
     p, s = dev.heading_coupler, md.new_coupler_state()
     xov = p[cd.CP_XOV]
-    assert cd.coupler_force(p, T0, 0, s, xov - 1e-5) == pytest.approx(p[cd.CP_FOV] - 1e-5 * p[cd.CP_KR], rel=1e-9)
-    assert cd.coupler_force(p, T0, 0, s, xov + 1e-5) == 0.0
+    assert cd.coupler_force(p, T0, 0, T0, 0, s, xov - 1e-5) == pytest.approx(p[cd.CP_FOV] - 1e-5 * p[cd.CP_KR], rel=1e-9)
+    assert cd.coupler_force(p, T0, 0, T0, 0, s, xov + 1e-5) == 0.0
     for x in np.concatenate([np.linspace(xov, -0.5, 50), np.linspace(-0.5, 3.0, 50)]):
-        assert cd.coupler_force(p, T0, 0, s, x) == 0.0
+        assert cd.coupler_force(p, T0, 0, T0, 0, s, x) == 0.0
     assert s[cd.CS_SHEARED] == 1.0
 
 
@@ -149,20 +149,20 @@ def test_instability_characteristic(dev, paper_config):
     inst = paper_config.devices.intermediate_coupler.instability
     p, s = dev.intermediate_coupler, md.new_coupler_state()
     xov, fo = p[cd.CP_XOV], p[cd.CP_FOV]
-    assert cd.coupler_force(p, T0, 0, s, xov + 0.5 * inst.drop_stroke) == pytest.approx(
+    assert cd.coupler_force(p, T0, 0, T0, 0, s, xov + 0.5 * inst.drop_stroke) == pytest.approx(
         fo * (1 - 0.5 * (1 - inst.residual_ratio)), rel=1e-12
     )
     assert s[cd.CS_BUCKLED] == 1.0
-    assert cd.coupler_force(p, T0, 0, s, xov + 2 * inst.drop_stroke) == pytest.approx(fo * inst.residual_ratio, rel=1e-12)
+    assert cd.coupler_force(p, T0, 0, T0, 0, s, xov + 2 * inst.drop_stroke) == pytest.approx(fo * inst.residual_ratio, rel=1e-12)
 
 
 def test_series_heading_couplers(dev, paper_config):
     pa = dev.heading_coupler
     sa, sb, s1 = md.new_coupler_state(), md.new_coupler_state(), md.new_coupler_state()
     for total in np.linspace(0.0, 0.8, 161):
-        f, xa = cd.series_coupler_force(pa, T0, 0, sa, pa, T0, 0, sb, total)
+        f, xa = cd.series_coupler_force(pa, T0, 0, T0, 0, sa, pa, T0, 0, T0, 0, sb, total)
         assert xa == pytest.approx(total / 2, abs=1e-9)  # identical couplers share the stroke
-        assert f == pytest.approx(cd.coupler_force(pa, T0, 0, s1, total / 2), rel=1e-9, abs=1e-3)
+        assert f == pytest.approx(cd.coupler_force(pa, T0, 0, T0, 0, s1, total / 2), rel=1e-9, abs=1e-3)
     assert sa[cd.CS_TUBE] == pytest.approx(sb[cd.CS_TUBE], abs=1e-9)
     # a weaker tube collapses first, the stronger one waits in its transition
     c = paper_config.devices.heading_coupler
@@ -172,16 +172,16 @@ def test_series_heading_couplers(dev, paper_config):
     work = 0.0
     f_prev, x_prev = 0.0, 0.0
     for total in np.linspace(0.0, 1.0, 4001):
-        f, xa = cd.series_coupler_force(pw, T0, 0, sa, pa, T0, 0, sb, total)
+        f, xa = cd.series_coupler_force(pw, T0, 0, T0, 0, sa, pa, T0, 0, T0, 0, sb, total)
         work += 0.5 * (f + f_prev) * (total - x_prev)
         f_prev, x_prev = f, total
-        fa = cd.coupler_trial_force(pw, T0, 0, sa, xa, 0.0)
-        fb = cd.coupler_trial_force(pa, T0, 0, sb, total - xa, 0.0)
+        fa = cd.coupler_trial_force(pw, T0, 0, T0, 0, sa, xa, 0.0)
+        fb = cd.coupler_trial_force(pa, T0, 0, T0, 0, sb, total - xa, 0.0)
         assert fa == pytest.approx(fb, rel=1e-6, abs=1.0)
     assert sb[cd.CS_TUBE] == 0.0 and sa[cd.CS_TUBE] > 0.5
     assert f == pytest.approx(1.2e6, rel=1e-9)
-    ea, sa_ = cd.coupler_energy(pw, T0, 0, sa, xa)
-    eb, sb_ = cd.coupler_energy(pa, T0, 0, sb, total - xa)
+    ea, sa_ = cd.coupler_energy(pw, T0, 0, T0, 0, sa, xa)
+    eb, sb_ = cd.coupler_energy(pa, T0, 0, T0, 0, sb, total - xa)
     assert ea + sa_ + eb + sb_ == pytest.approx(work, rel=1e-4)
 
 
@@ -190,9 +190,9 @@ def test_series_pair_shears_and_stays_unloaded(dev):
     sa, sb = md.new_coupler_state(), md.new_coupler_state()
     last = 0.0
     for total in np.linspace(0.0, 2 * p[cd.CP_XOV] + 0.01, 3000):
-        last, _ = cd.series_coupler_force(p, T0, 0, sa, p, T0, 0, sb, total)
+        last, _ = cd.series_coupler_force(p, T0, 0, T0, 0, sa, p, T0, 0, T0, 0, sb, total)
     assert last == 0.0 and sa[cd.CS_SHEARED] + sb[cd.CS_SHEARED] >= 1
-    assert cd.series_coupler_force(p, T0, 0, sa, p, T0, 0, sb, 0.1)[0] == 0.0
+    assert cd.series_coupler_force(p, T0, 0, T0, 0, sa, p, T0, 0, T0, 0, sb, 0.1)[0] == 0.0
 
 
 def _series_reference(pa, sa, pb, sb, total):
@@ -205,18 +205,18 @@ def _series_reference(pa, sa, pb, sb, total):
         lo, hi = 0.5 * total - span, 0.5 * total + span
         for _ in range(60):
             mid = 0.5 * (lo + hi)
-            g = cd.coupler_trial_force(pa, T0, 0, sa, mid, 1.0) - cd.coupler_trial_force(pb, T0, 0, sb, total - mid, 1.0)
+            g = cd.coupler_trial_force(pa, T0, 0, T0, 0, sa, mid, 1.0) - cd.coupler_trial_force(pb, T0, 0, T0, 0, sb, total - mid, 1.0)
             if (g > 0.0) if strict else (g >= 0.0):
                 hi = mid
             else:
                 lo = mid
         ends.append(hi if not strict else lo)
     xa = 0.5 * (ends[0] + ends[1])
-    cd.coupler_commit(pa, T0, 0, sa, xa)
-    cd.coupler_commit(pb, T0, 0, sb, total - xa)
+    cd.coupler_commit(pa, T0, 0, T0, 0, sa, xa)
+    cd.coupler_commit(pb, T0, 0, T0, 0, sb, total - xa)
     if sa[cd.CS_SHEARED] > 0.5 or sb[cd.CS_SHEARED] > 0.5:
         return 0.0, xa
-    return cd.coupler_trial_force(pa, T0, 0, sa, xa, 0.0), xa
+    return cd.coupler_trial_force(pa, T0, 0, T0, 0, sa, xa, 0.0), xa
 
 
 def test_series_solver_reads_the_couplers_by_value_bit_for_bit(dev, paper_config):
@@ -231,8 +231,8 @@ def test_series_solver_reads_the_couplers_by_value_bit_for_bit(dev, paper_config
         for total in path:
             for x in (-0.3, 0.5 * total, total + 0.1):
                 for cap in (0.0, 1.0):
-                    assert cd.coupler_trial_force(tuple(pa), T0, 0, tuple(sa), x, cap) == cd.coupler_trial_force(pa, T0, 0, sa, x, cap)
-            assert cd.series_coupler_force(pa, T0, 0, sa, pb, T0, 0, sb, total) == _series_reference(pa, ra, pb, rb, total)
+                    assert cd.coupler_trial_force(tuple(pa), T0, 0, T0, 0, tuple(sa), x, cap) == cd.coupler_trial_force(pa, T0, 0, T0, 0, sa, x, cap)
+            assert cd.series_coupler_force(pa, T0, 0, T0, 0, sa, pb, T0, 0, T0, 0, sb, total) == _series_reference(pa, ra, pb, rb, total)
             assert np.array_equal(sa, ra) and np.array_equal(sb, rb)
         assert sa[cd.CS_SHEARED] + sb[cd.CS_SHEARED] >= 1
 

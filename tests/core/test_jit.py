@@ -28,7 +28,7 @@ p[cd.CP_KB], p[cd.CP_SB], p[cd.CP_R], p[cd.CP_FCT], p[cd.CP_SCT] = 5e6, 0.1, 0.2
 p[cd.CP_KT], p[cd.CP_KR], p[cd.CP_FOV] = 2e7, 1e9, 2e6
 cd.coupler_derive(p)
 s = np.zeros(cd.COUPLER_NSTATE)
-forces = [cd.coupler_force(p, cd.empty_table(), 0, s, x) for x in np.linspace(0.0, 0.6, 61)]
+forces = [cd.coupler_force(p, cd.empty_table(), 0, cd.empty_table(), 0, s, x) for x in np.linspace(0.0, 0.6, 61)]
 print(json.dumps({"interpret": _jit.INTERPRET, "compiled": _jit.is_compiled(cd.coupler_force), "forces": forces}))
 """
 

@@ -83,11 +83,11 @@ def test_builtin_tube_written_as_a_table_gives_the_builtin_coupler(paper_config,
     pts += [xov + 0.15, xov + 0.1, xov + 0.35]
     x = _path(pts, step=2e-4)
     s0, s1 = md.new_coupler_state(), md.new_coupler_state()
-    f0 = _drive(lambda xi: cd.coupler_force(p, cd.empty_table(), 0, s0, xi), x)
-    f1 = _drive(lambda xi: cd.coupler_force(p, tab, n, s1, xi), x)
+    f0 = _drive(lambda xi: cd.coupler_force(p, cd.empty_table(), 0, cd.empty_table(), 0, s0, xi), x)
+    f1 = _drive(lambda xi: cd.coupler_force(p, tab, n, cd.empty_table(), 0, s1, xi), x)
     assert np.array_equal(f0, f1)
     assert np.array_equal(s0, s1)
-    assert cd.coupler_energy(p, cd.empty_table(), 0, s0, x[-1]) == cd.coupler_energy(p, tab, n, s1, x[-1])
+    assert cd.coupler_energy(p, cd.empty_table(), 0, cd.empty_table(), 0, s0, x[-1]) == cd.coupler_energy(p, tab, n, cd.empty_table(), 0, s1, x[-1])
 
 
 def test_tabulated_tube_books_its_work(paper_config):
@@ -109,21 +109,21 @@ def test_tabulated_tube_books_its_work(paper_config):
     xt = p[cd.CP_XTRIG]
     x = _path([0.0, xt + 0.3, xt + 0.1, xt + 0.5, 0.0, xt + 1.30005, xt + 1.0], step=5e-5)  # into the rigid stage, short of shear-off
     s = md.new_coupler_state()
-    f = _drive(lambda xi: cd.coupler_force(p, tab, n, s, xi), x)
-    a, st = cd.coupler_energy(p, tab, n, s, x[-1])
+    f = _drive(lambda xi: cd.coupler_force(p, tab, n, cd.empty_table(), 0, s, xi), x)
+    a, st = cd.coupler_energy(p, tab, n, cd.empty_table(), 0, s, x[-1])
     assert a + st == pytest.approx(_work(x, f), rel=2e-5)
     s2 = md.new_coupler_state()
     for xi in _path([0.0, xt + 0.4, -0.01], step=5e-5):
-        cd.coupler_force(p, tab, n, s2, xi)
+        cd.coupler_force(p, tab, n, cd.empty_table(), 0, s2, xi)
     tube = 2 * 0.5 * (1.2e6 + 1.4e6) * 0.2
-    a2, _ = cd.coupler_energy(p, tab, n, s2, -0.01)
+    a2, _ = cd.coupler_energy(p, tab, n, cd.empty_table(), 0, s2, -0.01)
     # the built-in coupler run to its tube force 1.2 MN and 0 m of tube absorbs the rest
     cb = paper_config.devices.heading_coupler.model_copy(
         update={"collapse_tube": c.collapse_tube.model_copy(update={"force": 1.2e6, "curve": None})})
     pb = md.coupler_params(cb)
     sb = md.new_coupler_state()
-    cd.coupler_force(pb, cd.empty_table(), 0, sb, pb[cd.CP_XTRIG])
-    ab, _ = cd.coupler_energy(pb, cd.empty_table(), 0, sb, 0.0)
+    cd.coupler_force(pb, cd.empty_table(), 0, cd.empty_table(), 0, sb, pb[cd.CP_XTRIG])
+    ab, _ = cd.coupler_energy(pb, cd.empty_table(), 0, cd.empty_table(), 0, sb, 0.0)
     assert s2[cd.CS_TUBE] == pytest.approx(0.4, rel=1e-9) and s2[cd.CS_FMAX] == pytest.approx(1.2e6, rel=1e-9)
     assert a2 - ab == pytest.approx(tube, rel=1e-6)
 
@@ -149,8 +149,8 @@ def test_builtin_coupler_envelope_as_a_curve(paper_config):
     p = md.coupler_params(c)
     tab, n = md.curve_table(md.coupler_envelope_curve(c))
     for x in np.linspace(1e-4, p[cd.CP_XOV], 301):
-        assert cd.table_envelope(tab, n, x)[0] == pytest.approx(cd._coupler_loading(p, tab, 0, x)[0], rel=1e-9)
-        assert cd.table_envelope(tab, n, x)[1] == pytest.approx(cd._coupler_loading(p, tab, 0, x)[1], rel=1e-9)
+        assert cd.table_envelope(tab, n, x)[0] == pytest.approx(cd._coupler_loading(p, tab, 0, tab, 0, x)[0], rel=1e-9)
+        assert cd.table_envelope(tab, n, x)[1] == pytest.approx(cd._coupler_loading(p, tab, 0, tab, 0, x)[1], rel=1e-9)
 
 
 def test_tabulated_crush_zone_books_the_curves_integral(paper_config):

@@ -127,11 +127,11 @@ def test_shear_force_rule(paper_config, paper_path):
     good = good.model_copy(update={"shear_force": crash_env.shear_force_for(1.7e6)})
     p, s = md.coupler_params(good), md.new_coupler_state()
     for x in np.linspace(0, p[cd.CP_XFULL], 200):
-        cd.coupler_force(p, cd.empty_table(), 0, s, x)
+        cd.coupler_force(p, cd.empty_table(), 0, cd.empty_table(), 0, s, x)
     assert s[cd.CS_SHEARED] == 0.0 and s[cd.CS_TUBE] == pytest.approx(1.15, rel=1e-9)
-    cd.coupler_force(p, cd.empty_table(), 0, s, p[cd.CP_XOV] + 1e-3)  # overload only after the whole tube
+    cd.coupler_force(p, cd.empty_table(), 0, cd.empty_table(), 0, s, p[cd.CP_XOV] + 1e-3)  # overload only after the whole tube
     assert s[cd.CS_SHEARED] == 1.0
-    assert cd.coupler_energy(p, cd.empty_table(), 0, s, 0.0)[0] > 1.7e6 * 1.15
+    assert cd.coupler_energy(p, cd.empty_table(), 0, cd.empty_table(), 0, s, 0.0)[0] > 1.7e6 * 1.15
     with pytest.raises(ConfigError, match=r"shear_force = 1550000.0: must exceed collapse_tube.force"):
         load_config(paper_path, overrides=["devices.heading_coupler.collapse_tube.force=1.6e6"])
 

@@ -122,3 +122,46 @@ def test_crush_zone_curve_rules():
     assert "car_ends.cab: curve: last point F = 1600000.0 below 2000000.0" in msg and "must not fall" in msg
     msg = _problems({"car_ends.cab.curve": "missing.csv"})
     assert "car_ends.cab.curve: curve file 'missing.csv' does not exist" in msg
+
+
+BUF = "devices.heading_coupler.buffer"
+BUF_GOOD = [[0.0, 0.0], [0.04, 2.0e5], [0.1, 1.0e6]]
+
+
+def _buffer(curve, **extra):
+    return {f"{BUF}.curve": curve, f"{BUF}.stiffness": None, f"{BUF}.stroke": None, **extra}
+
+
+def test_a_buffer_curve_fills_stroke_and_secant():
+    c = crash_env.load_config("paper", _buffer(BUF_GOOD))
+    b = c.devices.heading_coupler.buffer
+    assert (b.stroke, b.stiffness, b.limit_force) == (0.1, 1.0e7, 1.0e6)
+    assert b.steepest() == pytest.approx(8.0e5 / 0.06, rel=1e-12)
+    assert c.devices.intermediate_coupler.buffer.curve is None
+
+
+@pytest.mark.parametrize("overrides, words", [
+    (_buffer([[0.0, 0.0], [0.06, 2.0e5], [0.04, 1.0e6]]), ("point 2: x = 0.04 after 0.06", "increase strictly")),
+    (_buffer([[0.0, 0.0], [0.04, -2.0e5], [0.1, 1.0e6]]), ("point 1: F = -200000.0", ">= 0 N")),
+    (_buffer([[0.0, 1.0e5], [0.1, 1.0e6]]), ("point 0: F = 100000.0", "starts unloaded")),
+    (_buffer([[0.0, 0.0], [0.04, 5.0e5], [0.1, 5.0e5]]), ("point 2: F = 500000.0 after 500000.0", "rises on every")),
+    (_buffer(BUF_GOOD, **{f"{BUF}.stroke": 0.12}), ("stroke = 0.12 and a curve", "last x (0.1)")),
+    (_buffer(BUF_GOOD, **{f"{BUF}.stiffness": 2.0e7}), ("stiffness = 20000000.0 and a curve", "secant")),
+    (_buffer("missing_buffer.csv"), ("curve file 'missing_buffer.csv' does not exist",)),
+])
+def test_bad_buffer_curves_are_refused_naming_the_field(overrides, words):
+    msg = _problems(overrides)
+    assert f"{BUF}: curve: " in msg or f"{BUF}.curve: " in msg or f"{BUF}: " in msg, msg
+    for w in words:
+        assert w in msg, msg
+
+
+def test_buffer_curve_rules_against_the_coupler():
+    # a segment as steep as the transition: unloading would not lie below loading
+    msg = _problems(_buffer([[0.0, 0.0], [0.005, 5.0e5], [0.1, 1.0e6]]))
+    assert "devices.heading_coupler: buffer.curve: segment 0-1 rises at 1e+08 N/m" in msg, msg
+    assert "transition_stiffness = 100000000.0" in msg, msg
+    # the buffer's last force is the limit the tube must exceed
+    msg = _problems(_buffer([[0.0, 0.0], [0.1, 1.6e6]]))
+    assert "collapse_tube.force = 1500000.0: must exceed the buffer limit force the last force of buffer.curve = " \
+           "1600000.0 N" in msg, msg

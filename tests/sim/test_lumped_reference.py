@@ -105,12 +105,12 @@ class LumpedTrains:
         comp = A - gap
         approach = A - end_gap  # end planes beyond first touch
         if head:
-            fc, xa = dv.series_coupler_force(p.cpl_par[k, 0], p.dev_tab[k, 0], 0, mem["ca"], p.cpl_par[k, 1], p.dev_tab[k, 1], 0,
+            fc, xa = dv.series_coupler_force(p.cpl_par[k, 0], p.dev_tab[k, 0], 0, dv.empty_table(), 0, mem["ca"], p.cpl_par[k, 1], p.dev_tab[k, 1], 0, dv.empty_table(), 0, 
                                              mem["cb"], comp)
             fc = max(fc, 0.0)
             fa, stack, xac = dv.anti_climber_series(p.ac_par[k], dv.empty_table(), 0, mem["ac"], A, approach, mem["ce"][dv.ES_XMAX], 0.0)
         else:
-            fc, xa = dv.coupler_force(p.cpl_par[k, 0], dv.empty_table(), 0, mem["ca"], comp), comp
+            fc, xa = dv.coupler_force(p.cpl_par[k, 0], dv.empty_table(), 0, dv.empty_table(), 0, mem["ca"], comp), comp
             fa, stack, xac = 0.0, -1e300, 0.0
         fc *= self.scale["couplers"]
         fa *= self.scale["anti_climbers"]
@@ -182,11 +182,11 @@ class LumpedTrains:
             comp, xac, crush = (d[1] for d in dev_out)
             if head:
                 if mem["ca"][dv.CS_SHEARED] < 0.5 and mem["cb"][dv.CS_SHEARED] < 0.5:
-                    stored[0] += dv.coupler_energy(p.cpl_par[k, 0], dv.empty_table(), 0, mem["ca"], xa)[1]
-                    stored[0] += dv.coupler_energy(p.cpl_par[k, 1], dv.empty_table(), 0, mem["cb"], comp - xa)[1]
+                    stored[0] += dv.coupler_energy(p.cpl_par[k, 0], dv.empty_table(), 0, dv.empty_table(), 0, mem["ca"], xa)[1]
+                    stored[0] += dv.coupler_energy(p.cpl_par[k, 1], dv.empty_table(), 0, dv.empty_table(), 0, mem["cb"], comp - xa)[1]
                 stored[1] += dv.anti_climber_energy(p.ac_par[k], mem["ac"], xac)[1]
             else:
-                stored[0] += dv.coupler_energy(p.cpl_par[k, 0], dv.empty_table(), 0, mem["ca"], comp)[1]
+                stored[0] += dv.coupler_energy(p.cpl_par[k, 0], dv.empty_table(), 0, dv.empty_table(), 0, mem["ca"], comp)[1]
             stored[2] += dv.car_end_energy(p.ce_par[k], dv.empty_table(), 0, mem["ce"], crush)[1]
         ke0 = 0.5 * float(self.m @ self.y0[n:] ** 2)
         ke = 0.5 * float(self.m @ y[n:] ** 2)

@@ -92,13 +92,15 @@ class WallReference:
         approach = A - end_gap
         tab, n = p.dev_tab[k], p.dev_tab_n[k]
         if head:
-            fc, _ = dv.series_coupler_force(p.cpl_par[k, 0], tab[TB_CPL_A], n[TB_CPL_A], mem["ca"],
-                                            p.cpl_par[k, 1], tab[TB_CPL_B], n[TB_CPL_B], mem["cb"], comp)
+            fc, _ = dv.series_coupler_force(p.cpl_par[k, 0], tab[TB_CPL_A], n[TB_CPL_A], p.dev_buf[k, 0],
+                                            p.dev_buf_n[k, 0], mem["ca"], p.cpl_par[k, 1], tab[TB_CPL_B], n[TB_CPL_B],
+                                            p.dev_buf[k, 1], p.dev_buf_n[k, 1], mem["cb"], comp)
             fc = max(fc, 0.0)
             fa, stack, _ = dv.anti_climber_series(p.ac_par[k], tab[TB_AC], n[TB_AC], mem["ac"], A, approach,
                                                   mem["ce"][dv.ES_XMAX], 0.0)
         else:
-            fc = dv.coupler_force(p.cpl_par[k, 0], tab[TB_CPL_A], n[TB_CPL_A], mem["ca"], comp)
+            fc = dv.coupler_force(p.cpl_par[k, 0], tab[TB_CPL_A], n[TB_CPL_A], p.dev_buf[k, 0], p.dev_buf_n[k, 0], mem["ca"],
+                                  comp)
             fa, stack = 0.0, -1e300
         crush = max(approach, stack)
         pd = 0.0

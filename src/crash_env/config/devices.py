@@ -30,13 +30,63 @@ __all__ = [
 ]
 
 
-class Buffer(Section):
-    stiffness: Positive = field("N/m", "k_b: buffer (draft gear) loading stiffness")
-    stroke: Positive = field("m", "s_b: buffer stroke")
-    unloading_ratio: Fraction = field("-", "r: unloading force over loading force at equal compression (0 < r < 1)", gt=0)
-
-
 _CURVE_UNITS = "m, N"
+
+
+class Buffer(Section):
+    """Buffer (draft gear) stage of a coupler: linear k_b up to its stroke, or a tabulated loading
+    curve (``curve``, docs/model.md 6a). Either way it unloads on its loading curve scaled by r,
+    measured from the tube stroke consumed p (F_un = r F_buf(x - p), a friction draft gear's
+    constant ratio of unloading to loading force), and its draft side is its loading curve
+    mirrored, elastic."""
+
+    stiffness: Positive = field("N/m", "k_b: buffer (draft gear) loading stiffness (with a curve: its secant, the "
+                                       "last force over the last x)")
+    stroke: Positive = field("m", "s_b: buffer stroke (with a curve: its last x)")
+    unloading_ratio: Fraction = field("-", "r: unloading force over loading force at equal compression "
+                                           "(0 < r <= 1): F_un = r F_buf(x - p)", gt=0)
+    curve: ForceCrushCurve | None = field(
+        _CURVE_UNITS, "buffer force F [N] over the buffer compression x [m] (a list of [x, F] points or a CSV file "
+        "'x [m], F [N]', relative to the YAML file): the loading curve from F = 0 at x = 0, every segment rising, up "
+        "to the stroke (its last x), where the transition to the tube starts; every slope below "
+        "transition_stiffness; unloading r times the curve, draft side the curve mirrored; none: linear k_b",
+        default=None)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _summary_from_curve(cls, data):
+        if isinstance(data, dict) and data.get("curve") is not None:
+            pts = _parse_named(data["curve"])
+            data = _from_curve({**data, "curve": pts}, pts, {"stiffness": pts[-1][1] / pts[-1][0],
+                                                             "stroke": pts[-1][0]},
+                               {"stiffness": "secant, last force over last x", "stroke": "last x"})
+        return data
+
+    @model_validator(mode="after")
+    def _curve_rules(self) -> "Buffer":
+        pts = self.curve
+        if pts is None:
+            return self
+        if pts[0][1] != 0.0:
+            raise ValueError(f"curve: point 0: F = {pts[0][1]!r}: a buffer curve starts unloaded, F = 0 N")
+        for i in range(1, len(pts)):
+            if not pts[i][1] > pts[i - 1][1]:
+                raise ValueError(f"curve: point {i}: F = {pts[i][1]!r} after {pts[i - 1][1]!r}: a buffer curve "
+                                 "rises on every segment (its draft side and the series solve need a rising force)")
+        return self
+
+    @property
+    def limit_force(self) -> float:
+        """Buffer limit force F_b [N], where the transition to the tube starts: k_b s_b, or the
+        curve's last force."""
+        return self.curve[-1][1] if self.curve is not None else self.stiffness * self.stroke
+
+    def steepest(self) -> float:
+        """Steepest slope of the buffer's loading curve [N/m]: k_b, or the curve's steepest segment."""
+        if self.curve is None:
+            return self.stiffness
+        pts = self.curve
+        return max((pts[i][1] - pts[i - 1][1]) / (pts[i][0] - pts[i - 1][0]) for i in range(1, len(pts)))
 
 
 def _from_curve(section, curve, fields: dict, what: str):
@@ -177,18 +227,29 @@ class Coupler(Section):
     @model_validator(mode="after")
     def _curve_consistent(self) -> "Coupler":
         problems = []
-        fb = self.buffer.stiffness * self.buffer.stroke
+        fb = self.buffer.limit_force
+        fb_name = "the last force of buffer.curve" if self.buffer.curve is not None else \
+            "buffer.stiffness * buffer.stroke"
         if self.collapse_tube.curve is not None and self.collapse_tube.trigger_force <= fb:
             problems.append(
                 f"collapse_tube.curve: first force {self.collapse_tube.trigger_force}: must exceed the buffer limit "
-                f"force buffer.stiffness * buffer.stroke = {fb} N (the tube triggers after the buffer)"
+                f"force {fb_name} = {fb} N (the tube triggers after the buffer)"
             )
         elif self.collapse_tube.force <= fb:
             problems.append(
                 f"collapse_tube.force = {self.collapse_tube.force}: must exceed the buffer limit force "
-                f"buffer.stiffness * buffer.stroke = {fb} N (the tube triggers after the buffer)"
+                f"{fb_name} = {fb} N (the tube triggers after the buffer)"
             )
-        if self.transition_stiffness <= self.buffer.stiffness:
+        if self.buffer.curve is not None:
+            pts = self.buffer.curve
+            for i in range(1, len(pts)):
+                slope = (pts[i][1] - pts[i - 1][1]) / (pts[i][0] - pts[i - 1][0])
+                if not slope < self.transition_stiffness:
+                    problems.append(
+                        f"buffer.curve: segment {i - 1}-{i} rises at {slope:.6g} N/m: must be below "
+                        f"transition_stiffness = {self.transition_stiffness} N/m (unloading must lie below loading)")
+                    break
+        elif self.transition_stiffness <= self.buffer.stiffness:
             problems.append(
                 f"transition_stiffness = {self.transition_stiffness}: must exceed buffer.stiffness = "
                 f"{self.buffer.stiffness} N/m (unloading must lie below loading)"
@@ -228,7 +289,7 @@ class Coupler(Section):
         """Compression at which the coupler's characteristic has been run through [m]: buffer,
         transition, collapse tube, rigid stage up to the overload force, and (instability) the
         drop stroke. A pair of heading couplers travels twice this."""
-        fb = self.buffer.stiffness * self.buffer.stroke
+        fb = self.buffer.limit_force
         ct = self.collapse_tube
         x = self.buffer.stroke + (ct.trigger_force - fb) / self.transition_stiffness + ct.stroke
         end_force = ct.curve[-1][1] if ct.curve is not None else ct.force

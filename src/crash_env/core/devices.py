@@ -195,24 +195,51 @@ def coupler_derive(p):
 
 
 @jit(inline=True)
-def _coupler_loading(p, tab, n, x):
+def _buffer_force(p, buf, nb, u):
+    """Force [N] of the buffer's loading curve at buffer compression u >= 0 [m]: k_b u (nb = 0) or
+    the buffer table (docs/model.md 6a; beyond its last point its last segment goes on)."""
+    if nb == 0:
+        return p[CP_KB] * u
+    f, _ = table_envelope(buf, nb, u)
+    return f
+
+
+@jit(inline=True)
+def _buffer_work(p, buf, nb, u):
+    """Work [J] of the buffer's loading curve from 0 to u >= 0 [m] (:func:`_buffer_force`)."""
+    if nb == 0:
+        return 0.5 * p[CP_KB] * u * u
+    _, w = table_envelope(buf, nb, u)
+    return w
+
+
+@jit(inline=True)
+def _coupler_loading(p, tab, n, buf, nb, x):
     """Loading curve f_lo (docs/model.md 6 default) before overload, 0 <= x <= x_ov: (F [N], work [J]).
 
-    The tube stage is the constant force F_ct (n = 0) or the table (docs/model.md 6a: the tube
-    force over the tube stroke q = x - x_trig, its first force CP_FCT, its last x CP_SCT, CP_XOV
-    set by the packer; n points)."""
+    The buffer stage is k_b x (nb = 0) or the buffer table (docs/model.md 6a: its last x CP_SB, its
+    last force the buffer limit F_b; nb points). The tube stage is the constant force F_ct (n = 0)
+    or the table (docs/model.md 6a: the tube force over the tube stroke q = x - x_trig, its first
+    force CP_FCT, its last x CP_SCT, CP_XOV set by the packer; n points)."""
     kb = p[CP_KB]
     sb = p[CP_SB]
-    fb = kb * sb
     kt = p[CP_KT]
     fct = p[CP_FCT]
     xtrig = p[CP_XTRIG]
     xfull = p[CP_XFULL]
     if x <= 0.0:
         return 0.0, 0.0
-    if x <= sb:  # buffer stage
-        return kb * x, 0.5 * kb * x * x
-    w = 0.5 * fb * sb
+    if nb == 0:
+        if x <= sb:  # buffer stage
+            return kb * x, 0.5 * kb * x * x
+        fb = kb * sb
+        w = 0.5 * fb * sb
+    else:
+        if x <= sb:  # buffer stage: the table
+            return table_envelope(buf, nb, x)
+        j = (nb - 1) * TAB_NCOL
+        fb = buf[j + TAB_F]
+        w = buf[j + TAB_W]
     if x <= xtrig:  # transition: buffer at its limit, force rising to the tube force
         d = x - sb
         return fb + kt * d, w + fb * d + 0.5 * kt * d * d
@@ -231,10 +258,10 @@ def _coupler_loading(p, tab, n, x):
 
 
 @jit(inline=True)
-def _coupler_virgin(p, tab, n, x):
+def _coupler_virgin(p, tab, n, buf, nb, x):
     """Virgin curve for any x >= 0 including the instability characteristic: (F, work)."""
     xov = p[CP_XOV]
-    fo, w = _coupler_loading(p, tab, n, min(x, xov))  # shear: the curve stops at x_ov
+    fo, w = _coupler_loading(p, tab, n, buf, nb, min(x, xov))  # shear: the curve stops at x_ov
     if x <= xov or p[CP_MODE] == MODE_SHEAR:
         return fo, w
     # instability (paper Fig. 8 lost; shape of Zhang et al. 2023): from the overload force a
@@ -263,8 +290,9 @@ def _coupler_unload_slope(p, dmax, buckled):
 
 
 @jit
-def _coupler_below(p, dmax, fmax, tube, buckled, x):
-    """Force for x <= d_max: Eq. 21, F = max(F_un(x), f_ut(x)), draft side below its zero."""
+def _coupler_below(p, buf, nb, dmax, fmax, tube, buckled, x):
+    """Force for x <= d_max: Eq. 21, F = max(F_un(x), f_ut(x)) with F_un = r F_buf(x - p), draft
+    side below its zero: -F_buf(p - x), the buffer's loading curve mirrored (k_b (x - p) for nb = 0)."""
     ku = _coupler_unload_slope(p, dmax, buckled)
     kb = p[CP_KB]
     fut = fmax - ku * (dmax - x)  # Eq. 21 f_ut: loading-unloading transition
@@ -272,18 +300,26 @@ def _coupler_below(p, dmax, fmax, tube, buckled, x):
         x0 = dmax - fmax / ku
         if x >= x0:
             return fut
-        return kb * (x - x0)  # draft side, symmetric linear
+        if nb == 0:
+            return kb * (x - x0)  # draft side, symmetric linear
+        return -_buffer_force(p, buf, nb, x0 - x)  # draft side, the buffer curve mirrored
     if x >= tube:
-        fun = p[CP_R] * kb * (x - tube)  # buffer unloading curve
+        if nb == 0:
+            fun = p[CP_R] * kb * (x - tube)  # buffer unloading curve
+        else:
+            fun = p[CP_R] * _buffer_force(p, buf, nb, x - tube)  # the buffer curve scaled by r
         return max(fun, fut)  # Eq. 21
-    return kb * (x - tube)  # draft side, symmetric linear, no failure in tension
+    if nb == 0:
+        return kb * (x - tube)  # draft side, symmetric linear, no failure in tension
+    return -_buffer_force(p, buf, nb, tube - x)  # draft side, the buffer curve mirrored
 
 
 @jit(inline=True)
-def coupler_trial_force(p, tab, n, s, x, cap):
+def coupler_trial_force(p, tab, n, buf, nb, s, x, cap):
     """Coupler force [N] at compression x [m] for state s, without changing s.
 
-    tab, n: the tabulated tube (:func:`_coupler_loading`; n = 0: none, tab not read).
+    tab, n: the tabulated tube, buf, nb: the tabulated buffer (:func:`_coupler_loading`; n = 0,
+    nb = 0: none, the table not read).
     ``cap`` > 0.5: a non-sheared coupler past its shearing compression returns the shearing force
     instead of 0 (used by the series solver to keep the split monotone).
     """
@@ -293,13 +329,13 @@ def coupler_trial_force(p, tab, n, s, x, cap):
     if x > dmax:
         if p[CP_MODE] == MODE_SHEAR and x > p[CP_XOV]:
             return p[CP_FOV] if cap > 0.5 else 0.0
-        f, _ = _coupler_virgin(p, tab, n, x)
+        f, _ = _coupler_virgin(p, tab, n, buf, nb, x)
         return f
-    return _coupler_below(p, dmax, s[CS_FMAX], s[CS_TUBE], s[CS_BUCKLED], x)
+    return _coupler_below(p, buf, nb, dmax, s[CS_FMAX], s[CS_TUBE], s[CS_BUCKLED], x)
 
 
 @jit
-def coupler_commit(p, tab, n, s, x):
+def coupler_commit(p, tab, n, buf, nb, s, x):
     """Update the memory of state s for compression x [m] (d_max, F_max, p, flags only grow)."""
     if s[CS_SHEARED] > 0.5 or x <= s[CS_DMAX]:
         return
@@ -309,7 +345,7 @@ def coupler_commit(p, tab, n, s, x):
         s[CS_FMAX] = p[CP_FOV]
         s[CS_TUBE] = _coupler_tube(p, p[CP_XOV])
         return
-    f, _ = _coupler_virgin(p, tab, n, x)
+    f, _ = _coupler_virgin(p, tab, n, buf, nb, x)
     s[CS_DMAX] = x
     s[CS_FMAX] = f
     s[CS_TUBE] = _coupler_tube(p, x)
@@ -318,42 +354,77 @@ def coupler_commit(p, tab, n, s, x):
 
 
 @jit
-def coupler_force(p, tab, n, s, x):
+def coupler_force(p, tab, n, buf, nb, s, x):
     """Composite-curve coupler force [N] at compression x [m]; updates state s in place.
 
     p: (COUPLER_NPARAM,) from ``model.devices.coupler_params``; tab, n: its tabulated tube
-    (docs/model.md 6a; n = 0: the constant tube force, tab not read); s: (COUPLER_NSTATE,) zeros
-    when new. Loading beyond d_max follows f_lo (buffer k_b, transition k_t, tube F_ct, rigid k_r);
-    below d_max Eq. 21's max(F_un, f_ut), the same path for unloading and reloading, so a
-    velocity reversal gives neither a jump nor chatter. Tension: draft side k_b (x - p).
+    (docs/model.md 6a; n = 0: the constant tube force, tab not read); buf, nb: its tabulated
+    buffer (nb = 0: the linear buffer k_b, buf not read); s: (COUPLER_NSTATE,) zeros when new.
+    Loading beyond d_max follows f_lo (buffer k_b or its table F_buf, transition k_t, tube F_ct,
+    rigid k_r); below d_max Eq. 21's max(F_un, f_ut) with F_un = r F_buf(x - p), the same path
+    for unloading and reloading, so a velocity reversal gives neither a jump nor chatter.
+    Tension: draft side -F_buf(p - x) (k_b (x - p)), elastic.
     Overload (virgin curve reaching CP_FOV): shear-off (force 0 for good) or the instability
     characteristic (drop to the residual level, unload/reload with k_r).
     """
-    coupler_commit(p, tab, n, s, x)
-    return coupler_trial_force(p, tab, n, s, x, 0.0)
+    coupler_commit(p, tab, n, buf, nb, s, x)
+    return coupler_trial_force(p, tab, n, buf, nb, s, x, 0.0)
+
+
+@jit(inline=True)
+def _buffer_crossing(p, buf, nb, c0, ku):
+    """Buffer compression q_c [m] where the unloading transition c0 + ku q (q = x - p) meets the
+    buffer's unloading curve r F_buf(q) of a tabulated buffer: h(q) = c0 + ku q - r F_buf(q) rises
+    (every slope of the table below k_t <= ku, r <= 1), so a bisection over the table's points
+    finds its segment (the last one extended beyond the last point) and the segment's line the
+    crossing."""
+    r = p[CP_R]
+    lo = 0
+    hi = nb - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        j = mid * TAB_NCOL
+        if c0 + ku * buf[j + TAB_X] - r * buf[j + TAB_F] <= 0.0:
+            lo = mid
+        else:
+            hi = mid
+    j = lo * TAB_NCOL
+    ki = buf[j + TAB_K]
+    return (r * (buf[j + TAB_F] - ki * buf[j + TAB_X]) - c0) / (ku - r * ki)
 
 
 @jit
-def _coupler_below_integral(p, dmax, fmax, tube, buckled, y):
+def _coupler_below_integral(p, buf, nb, dmax, fmax, tube, buckled, y):
     """Integral of the below-d_max force from its zero-force point to y [J] (y in the range)."""
     ku = _coupler_unload_slope(p, dmax, buckled)
     kb = p[CP_KB]
     if buckled > 0.5:
         x0 = dmax - fmax / ku
-        return 0.5 * kb * (y - x0) ** 2 if y < x0 else 0.5 * ku * (y - x0) ** 2
+        if y < x0:
+            return 0.5 * kb * (y - x0) ** 2 if nb == 0 else _buffer_work(p, buf, nb, x0 - y)
+        return 0.5 * ku * (y - x0) ** 2
     if y < tube:
-        return 0.5 * kb * (y - tube) ** 2
-    rk = p[CP_R] * kb
-    xc = (fmax - ku * dmax + rk * tube) / (rk - ku)  # F_un meets f_ut
+        return 0.5 * kb * (y - tube) ** 2 if nb == 0 else _buffer_work(p, buf, nb, tube - y)
+    if nb == 0:
+        rk = p[CP_R] * kb
+        xc = (fmax - ku * dmax + rk * tube) / (rk - ku)  # F_un meets f_ut
+        if y <= xc:
+            return 0.5 * rk * (y - tube) ** 2
+        fc = rk * (xc - tube)
+        fy = fmax - ku * (dmax - y)
+        return 0.5 * rk * (xc - tube) ** 2 + 0.5 * (fc + fy) * (y - xc)
+    r = p[CP_R]
+    qc = _buffer_crossing(p, buf, nb, fmax - ku * (dmax - tube), ku)  # F_un meets f_ut
+    xc = tube + qc
     if y <= xc:
-        return 0.5 * rk * (y - tube) ** 2
-    fc = rk * (xc - tube)
+        return r * _buffer_work(p, buf, nb, y - tube)
+    fc, wc = table_envelope(buf, nb, qc)
     fy = fmax - ku * (dmax - y)
-    return 0.5 * rk * (xc - tube) ** 2 + 0.5 * (fc + fy) * (y - xc)
+    return r * wc + 0.5 * (r * fc + fy) * (y - xc)
 
 
 @jit
-def coupler_energy(p, tab, n, s, x):
+def coupler_energy(p, tab, n, buf, nb, s, x):
     """(absorbed [J], stored [J]) of a coupler with state s (already committed) at compression x.
 
     absorbed = work of the virgin curve up to d_max minus the elastic energy recoverable from
@@ -362,21 +433,22 @@ def coupler_energy(p, tab, n, s, x):
     stored = integral of the current path from its zero-force point to x.
     """
     dmax = s[CS_DMAX]
-    _, wv = _coupler_virgin(p, tab, n, dmax)
+    _, wv = _coupler_virgin(p, tab, n, buf, nb, dmax)
     if s[CS_SHEARED] > 0.5:
         return wv, 0.0
     fmax = s[CS_FMAX]
     tube = s[CS_TUBE]
     b = s[CS_BUCKLED]
-    absorbed = wv - _coupler_below_integral(p, dmax, fmax, tube, b, dmax)
-    return absorbed, _coupler_below_integral(p, dmax, fmax, tube, b, min(x, dmax))
+    absorbed = wv - _coupler_below_integral(p, buf, nb, dmax, fmax, tube, b, dmax)
+    return absorbed, _coupler_below_integral(p, buf, nb, dmax, fmax, tube, b, min(x, dmax))
 
 
 @jit
-def series_coupler_force(pa, ta, na, sa, pb, tb, nb, sb, total):
+def series_coupler_force(pa, ta, na, ba, nba, sa, pb, tb, nb, bb, nbb, sb, total):
     """Two couplers in series (the heading couplers of the colliding trains).
 
-    ta, na / tb, nb: their tabulated tubes (:func:`coupler_force`; n = 0: none). total:
+    ta, na / tb, nb: their tabulated tubes, ba, nba / bb, nbb: their tabulated buffers
+    (:func:`coupler_force`; n = 0: none). total:
     compression of the pair [m]. Finds the split x_a + x_b = total with
     F_a(x_a) = F_b(x_b) on the current paths (an internal massless node), commits both states and
     returns (F [N], x_a [m]). g(x_a) = F_a(x_a) - F_b(total - x_a) is non-decreasing (shear is
@@ -408,7 +480,8 @@ def series_coupler_force(pa, ta, na, sa, pb, tb, nb, sb, total):
         joined = n1 == n2 and lo == lo2 and hi == hi2
         first = n1 < 60 and (joined or n2 >= 60 or n1 <= n2)
         mid = 0.5 * (lo + hi) if first else 0.5 * (lo2 + hi2)
-        g = coupler_trial_force(qa, ta, na, ua, mid, 1.0) - coupler_trial_force(qb, tb, nb, ub, total - mid, 1.0)
+        g = (coupler_trial_force(qa, ta, na, ba, nba, ua, mid, 1.0)
+             - coupler_trial_force(qb, tb, nb, bb, nbb, ub, total - mid, 1.0))
         if first:
             if g >= 0.0:
                 hi = mid
@@ -423,11 +496,11 @@ def series_coupler_force(pa, ta, na, sa, pb, tb, nb, sb, total):
             n2 += 1
     xa = 0.5 * (hi + lo2)
     xb = total - xa
-    coupler_commit(pa, ta, na, sa, xa)
-    coupler_commit(pb, tb, nb, sb, xb)
+    coupler_commit(pa, ta, na, ba, nba, sa, xa)
+    coupler_commit(pb, tb, nb, bb, nbb, sb, xb)
     if sa[CS_SHEARED] > 0.5 or sb[CS_SHEARED] > 0.5:
         return 0.0, xa
-    return coupler_trial_force(pa, ta, na, sa, xa, 0.0), xa
+    return coupler_trial_force(pa, ta, na, ba, nba, sa, xa, 0.0), xa
 
 
 @jit

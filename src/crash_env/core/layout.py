@@ -262,6 +262,8 @@ class Packed(NamedTuple):
     ce_nv: np.ndarray  #: (ni, 2) int64 vertex counts
     dev_tab: np.ndarray  #: (ni, N_TAB_SLOTS, TAB_SIZE) tabulated laws of the interface's devices (TB_*; per point x, F, W, see core.devices TAB_*), zeros where unused
     dev_tab_n: np.ndarray  #: (ni, N_TAB_SLOTS) int64: points of each table, 0 where the device follows its built-in law
+    dev_buf: np.ndarray  #: (ni, 2, TAB_SIZE) tabulated buffers (draft gears) of the interface's couplers [a, b] (intermediate: [coupler, the same]), laid out as dev_tab, zeros where unused
+    dev_buf_n: np.ndarray  #: (ni, 2) int64: points of each buffer table, 0 where the coupler has the linear buffer k_b
     sim: np.ndarray  #: (SIM_N,) settings, see S_*
 
 

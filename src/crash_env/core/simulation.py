@@ -372,7 +372,7 @@ def interface_forces(p, x, v, ist, f, diag, ifout, work):
     """
     heading, u_ref, if_cars, if_kind, if_r, if_p0 = p.heading, p.u_ref, p.if_cars, p.if_kind, p.if_r, p.if_p0
     if_rest, cpl_par, ac_par, ce_par, ce_poly, ce_nv = p.if_rest, p.cpl_par, p.ac_par, p.ce_par, p.ce_poly, p.ce_nv
-    dev_tab, dev_tab_n = p.dev_tab, p.dev_tab_n
+    dev_tab, dev_tab_n, dev_buf, dev_buf_n = p.dev_tab, p.dev_tab_n, p.dev_buf, p.dev_buf_n
     pa, pb, va, vb, axis, axis2, ceo = work.pa, work.pb, work.va, work.vb, work.axis, work.axis2, work.ceo
     bout, dd3, dv3, slopes, srates, scratch = work.bout, work.dd3, work.dv3, work.slopes, work.srates, work.scratch
     for k in range(if_cars.shape[0]):
@@ -392,14 +392,16 @@ def interface_forces(p, x, v, ist, f, diag, ifout, work):
         if if_kind[k] == IF_KIND_HEADING:
             # the two heading couplers meet face to face: compression only, never coupled in
             # draft; while they press on each other they are one locked bar pivot to pivot
-            fc, xa = dv.series_coupler_force(cp, dev_tab[k, TB_CPL_A], dev_tab_n[k, TB_CPL_A], sc, cpl_par[k, 1],
-                                             dev_tab[k, TB_CPL_B], dev_tab_n[k, TB_CPL_B],
+            fc, xa = dv.series_coupler_force(cp, dev_tab[k, TB_CPL_A], dev_tab_n[k, TB_CPL_A], dev_buf[k, 0],
+                                             dev_buf_n[k, 0], sc, cpl_par[k, 1], dev_tab[k, TB_CPL_B],
+                                             dev_tab_n[k, TB_CPL_B], dev_buf[k, 1], dev_buf_n[k, 1],
                                              st[I_CB:I_CB + dv.COUPLER_NSTATE], comp)
             fc = max(fc, 0.0)
             st[I_XA] = xa
             bar = comp > 0.0 and sc[dv.CS_SHEARED] < 0.5 and st[I_CB + dv.CS_SHEARED] < 0.5
         else:
-            fc = dv.coupler_force(cp, dev_tab[k, TB_CPL_A], dev_tab_n[k, TB_CPL_A], sc, comp)
+            fc = dv.coupler_force(cp, dev_tab[k, TB_CPL_A], dev_tab_n[k, TB_CPL_A], dev_buf[k, 0], dev_buf_n[k, 0],
+                                  sc, comp)
             st[I_XA] = comp
             bar = sc[dv.CS_SHEARED] < 0.5
         st[I_CX] = comp
@@ -630,17 +632,17 @@ def _device_energy(p, ist):
         if p.if_kind[k] == IF_KIND_HEADING:
             sb = st[I_CB:I_CB + dv.COUPLER_NSTATE]
             if sa[dv.CS_SHEARED] < 0.5 and sb[dv.CS_SHEARED] < 0.5:  # a broken pair stores nothing
-                s_c += dv.coupler_energy(p.cpl_par[k, 0], p.dev_tab[k, TB_CPL_A], p.dev_tab_n[k, TB_CPL_A], sa,
-                                         st[I_XA])[1]
-                s_c += dv.coupler_energy(p.cpl_par[k, 1], p.dev_tab[k, TB_CPL_B], p.dev_tab_n[k, TB_CPL_B], sb,
-                                         st[I_CX] - st[I_XA])[1]
+                s_c += dv.coupler_energy(p.cpl_par[k, 0], p.dev_tab[k, TB_CPL_A], p.dev_tab_n[k, TB_CPL_A],
+                                         p.dev_buf[k, 0], p.dev_buf_n[k, 0], sa, st[I_XA])[1]
+                s_c += dv.coupler_energy(p.cpl_par[k, 1], p.dev_tab[k, TB_CPL_B], p.dev_tab_n[k, TB_CPL_B],
+                                         p.dev_buf[k, 1], p.dev_buf_n[k, 1], sb, st[I_CX] - st[I_XA])[1]
             sac = st[I_AC:I_AC + dv.ANTI_CLIMBER_NSTATE]
             ab, stv = dv.anti_climber_energy(p.ac_par[k], sac, st[I_ACX])
             s_a += stv + st[I_ILE]
             a_a += ab + st[I_ILABS]
         else:
-            s_c += dv.coupler_energy(p.cpl_par[k, 0], p.dev_tab[k, TB_CPL_A], p.dev_tab_n[k, TB_CPL_A], sa,
-                                     st[I_XA])[1]
+            s_c += dv.coupler_energy(p.cpl_par[k, 0], p.dev_tab[k, TB_CPL_A], p.dev_tab_n[k, TB_CPL_A],
+                                     p.dev_buf[k, 0], p.dev_buf_n[k, 0], sa, st[I_XA])[1]
         s_c += st[I_SWE]
         s_e += dv.car_end_energy(p.ce_par[k], p.dev_tab[k, TB_END], p.dev_tab_n[k, TB_END],
                                  st[I_CE:I_CE + dv.CAR_END_NSTATE], st[I_EX])[1]

@@ -16,6 +16,8 @@ from ..core import devices as _core
 __all__ = [
     "coupler_params",
     "curve_table",
+    "buffer_as_curve",
+    "buffer_table",
     "rigid_coupler_params",
     "steepest_slope",
     "buffers_in_series",
@@ -69,15 +71,29 @@ def coupler_params(coupler) -> np.ndarray:
     if tube.curve is not None:  # the tube stage from the curve: it starts at its first force
         p[_core.CP_FCT] = tube.curve[0][1]
     _core.coupler_derive(p)
-    if tube.curve is not None:  # the overload on the virgin curve (the shearing force exceeds the tube's)
-        fov, fb = p[_core.CP_FOV], p[_core.CP_KB] * p[_core.CP_SB]
+    buf = coupler.buffer.curve
+    if buf is not None:  # the transition starts at the curve's last force (k_b s_b only to rounding)
+        fb = float(buf[-1][1])
+        p[_core.CP_XTRIG] = p[_core.CP_SB] + (p[_core.CP_FCT] - fb) / p[_core.CP_KT]
+        p[_core.CP_XFULL] = p[_core.CP_XTRIG] + p[_core.CP_SCT]
+    if tube.curve is not None or buf is not None:  # the overload on the virgin curve (the shearing
+        # force exceeds the tube's, and so the buffer's: the first branch is only for completeness)
+        fov = p[_core.CP_FOV]
+        fb = p[_core.CP_KB] * p[_core.CP_SB] if buf is None else float(buf[-1][1])
+        end = tube.curve[-1][1] if tube.curve is not None else p[_core.CP_FCT]
         if fov <= fb:
             p[_core.CP_XOV] = fov / p[_core.CP_KB]
         elif fov <= p[_core.CP_FCT]:
             p[_core.CP_XOV] = p[_core.CP_SB] + (fov - fb) / p[_core.CP_KT]
         else:
-            p[_core.CP_XOV] = p[_core.CP_XFULL] + (fov - tube.curve[-1][1]) / p[_core.CP_KR]
+            p[_core.CP_XOV] = p[_core.CP_XFULL] + (fov - end) / p[_core.CP_KR]
     return p
+
+
+def buffer_table(coupler) -> tuple[np.ndarray, int]:
+    """The packed buffer table (TAB_SIZE,) of a ``config.devices.Coupler`` and its point count:
+    its ``buffer.curve`` (:func:`curve_table`), (zeros, 0) for the linear buffer."""
+    return curve_table(coupler.buffer.curve)
 
 
 def rigid_coupler_params(coupler: np.ndarray, ratio: float) -> np.ndarray:
@@ -268,6 +284,13 @@ def tube_as_curve(coupler) -> tuple[tuple[float, float], ...]:
     return ((0.0, float(ct.force)), (float(ct.stroke), float(ct.force)))
 
 
+def buffer_as_curve(coupler) -> tuple[tuple[float, float], ...]:
+    """The built-in linear buffer of a ``config.devices.Coupler`` as a curve: [[0, 0], [s_b, k_b s_b]]
+    (the same law to rounding: the table's slope is k_b s_b / s_b, docs/model.md 6a)."""
+    b = coupler.buffer
+    return ((0.0, 0.0), (float(b.stroke), float(b.stiffness) * float(b.stroke)))
+
+
 def anti_climber_as_curve(anti_climber) -> tuple[tuple[float, float], ...]:
     """Eq. 22 of a ``config.devices.AntiClimber`` as a curve of one anti-climber: elastic k_a up to
     F_s, then F_s over the stroke d_s (its last x is where Eq. 22's stroke is used up)."""
@@ -280,8 +303,10 @@ def coupler_envelope_curve(coupler) -> tuple[tuple[float, float], ...]:
     the overload force) as a curve for :func:`crash_env.core.devices.tabulated_force` (a device with
     elastic unloading: the envelope is the same, the unloading is not Eq. 21's)."""
     p = coupler_params(coupler)
-    xs = [0.0, p[_core.CP_SB], p[_core.CP_XTRIG], p[_core.CP_XFULL], p[_core.CP_XOV]]
-    return tuple((float(x), float(_core._coupler_loading(p, _core.empty_table(), 0, x)[0])) for x in xs)
+    buf, nb = buffer_table(coupler)
+    xb = [x for x, _ in coupler.buffer.curve[:-1]] if coupler.buffer.curve is not None else [0.0]
+    xs = xb + [p[_core.CP_SB], p[_core.CP_XTRIG], p[_core.CP_XFULL], p[_core.CP_XOV]]
+    return tuple((float(x), float(_core._coupler_loading(p, _core.empty_table(), 0, buf, nb, x)[0])) for x in xs)
 
 
 def anti_climber_params(anti_climber, gap: float = 0.0) -> np.ndarray:

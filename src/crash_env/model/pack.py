@@ -192,6 +192,8 @@ class _InterfacePart(NamedTuple):
     ce_nv: np.ndarray
     dev_tab: np.ndarray
     dev_tab_n: np.ndarray
+    dev_buf: np.ndarray
+    dev_buf_n: np.ndarray
     cab_if: object
     mid_if: object
     heading_cpl: np.ndarray
@@ -627,6 +629,8 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
     ce_nv = np.zeros((ni, 2), np.int64)
     dev_tab = np.zeros((ni, _L.N_TAB_SLOTS, _dev.TAB_SIZE))
     dev_tab_n = np.zeros((ni, _L.N_TAB_SLOTS), np.int64)
+    dev_buf = np.zeros((ni, 2, _dev.TAB_SIZE))
+    dev_buf_n = np.zeros((ni, 2), np.int64)
     cab_if = _ends.car_end_interface(config.car_ends, "cab")
     mid_if = _ends.car_end_interface(config.car_ends, "intermediate")
     heading_cpl = _devices.coupler_params(dev.heading_coupler)
@@ -706,6 +710,8 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
             # series (Config's rule: one curve for both, so twice its stroke at the same force)
             for slot, end_dev in ((_L.TB_CPL_A, ends[0]), (_L.TB_CPL_B, ends[1])):
                 dev_tab[k, slot], dev_tab_n[k, slot] = _devices.curve_table(end_dev.coupler.collapse_tube.curve)
+            for e in (0, 1):  # each end's buffer curve (the same layout, a separate array: dev_tab keeps its shape)
+                dev_buf[k, e], dev_buf_n[k, e] = _devices.buffer_table(ends[e].coupler)
             dev_tab[k, _L.TB_AC], dev_tab_n[k, _L.TB_AC] = _devices.curve_table(ac_a.curve, 1.0 if wall else 2.0)
             if buffers is not None:  # a wagon: its side buffers in series with the unit's anti-climber
                 curve = _devices.buffers_in_series(ac_a, buffers)
@@ -714,6 +720,7 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
             if wall or obstacle:  # the wall's side of the coupler pair: a linear spring far stiffer than the coupler
                 cpl_par[k, 1] = _devices.rigid_coupler_params(cpl_par[k, 0], _WALL_STIFFNESS_RATIO)
                 dev_tab_n[k, _L.TB_CPL_B] = 0
+                dev_buf_n[k, 1] = 0
             if obstacle:  # the unit's coupler does not meet the obstacle [assumption, as the secondary
                 # source's "coupler omitted"]: the pair is packed pressed far past its travel, so it shears
                 # off at the first evaluation, before any step, doing no work and storing nothing
@@ -726,6 +733,9 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
             tube, nt = _devices.curve_table(ends[0].coupler.collapse_tube.curve)  # one device, as above
             dev_tab[k, _L.TB_CPL_A] = dev_tab[k, _L.TB_CPL_B] = tube
             dev_tab_n[k, _L.TB_CPL_A] = dev_tab_n[k, _L.TB_CPL_B] = nt
+            buf, nb = _devices.buffer_table(ends[0].coupler)
+            dev_buf[k, 0] = dev_buf[k, 1] = buf
+            dev_buf_n[k, 0] = dev_buf_n[k, 1] = nb
         # the bar's angles against both carbodies at t = 0 (the swing springs start unloaded)
         dbar = p_now[k, _L.PT_COUPLER, 1] - p_now[k, _L.PT_COUPLER, 0]
         th_bar = math.atan2(dbar[2], dbar[0])
@@ -765,7 +775,7 @@ def _pack_interfaces(config: Config, layout, x0: np.ndarray, u_ref: np.ndarray) 
             ce_nv[k, 1] = 4
             obstacle_path = path
     return _InterfacePart(if_cars, if_kind, if_r, if_p0, if_rest, cpl_par, ac_par, ce_par, ce_poly, ce_nv,
-                          dev_tab, dev_tab_n, cab_if, mid_if, heading_cpl, mid_cpl, own.extra_elements(), obstacle_path)
+                          dev_tab, dev_tab_n, dev_buf, dev_buf_n, cab_if, mid_if, heading_cpl, mid_cpl, own.extra_elements(), obstacle_path)
 
 
 def _own_anti_climbers(config: Config, layout) -> list:
@@ -870,7 +880,7 @@ def _pack_settings(config: Config, fx: _FixedPart, layout, st: _StaticStart,
         stop_e0=fx.stops.stop_e0, stop_par=_stop_par(fx, st.du_all), stop_k=float(stops.stiffness),
         if_cars=itf.if_cars, if_kind=itf.if_kind, if_r=itf.if_r, if_p0=itf.if_p0, if_rest=itf.if_rest,
         cpl_par=itf.cpl_par, ac_par=itf.ac_par, ce_par=ce_par, ce_poly=itf.ce_poly, ce_nv=itf.ce_nv,
-        dev_tab=itf.dev_tab, dev_tab_n=itf.dev_tab_n, sim=sim,
+        dev_tab=itf.dev_tab, dev_tab_n=itf.dev_tab_n, dev_buf=itf.dev_buf, dev_buf_n=itf.dev_buf_n, sim=sim,
     )
     info = PackInfo(
         layout=layout,

@@ -35,7 +35,8 @@ def device_paths(config) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         xov = p[cd.CP_XOV]
         tab, nt = md.curve_table(c.collapse_tube.curve)  # a tabulated tube (docs/model.md 6a), or none
         x = _path([0.0, 0.5 * xov, 0.5 * xov - 0.12, 0.8 * xov, 0.8 * xov - 0.12, xov + 0.3])
-        f = np.array([cd.coupler_force(p, tab, nt, s, xi) for xi in x])
+        buf, nb = md.buffer_table(c)  # a tabulated buffer (docs/model.md 6a), or none
+        f = np.array([cd.coupler_force(p, tab, nt, buf, nb, s, xi) for xi in x])
         out[name] = (x, f)
     ac = config.devices.anti_climber
     p = dp.anti_climber
