@@ -137,3 +137,41 @@ def test_buffer_table_into_the_tube_energy_by_hand(paper_config):
     a, st = cd.coupler_energy(p, T0, 0, buf, nb, s, 0.17)
     assert a == pytest.approx(virgin - unload, rel=1e-9) and st == pytest.approx(stored, rel=1e-9)
     assert _work(x, f) == pytest.approx(virgin - unload + stored, rel=1e-6)
+
+
+@pytest.mark.parametrize("which", ["heading_coupler", "intermediate_coupler"])
+def test_buffer_table_energy_identity_on_a_random_path(paper_config, which):
+    """Work done = absorbed + stored at points along a random path with reversals into draft, the
+    rigid stage and past the overload (the intermediate coupler buckles: its draft side below the
+    buckled path's zero is the curve mirrored too), the work by trapezoids over 2e-5 m steps."""
+    c0 = getattr(paper_config.devices, which)
+    base = c0.model_dump()
+    sb, fb = c0.buffer.stroke, c0.buffer.stiffness * c0.buffer.stroke
+    base["buffer"] = {"curve": [[0.0, 0.0], [0.4 * sb, 0.2 * fb], [0.7 * sb, 0.45 * fb], [sb, fb]],
+                      "unloading_ratio": c0.buffer.unloading_ratio}
+    c = Coupler.model_validate(base)
+    p = md.coupler_params(c)
+    buf, nb = md.buffer_table(c)
+    assert nb == 4
+    rng = np.random.default_rng(11)
+    xov = p[cd.CP_XOV]
+    pts = [0.0]
+    for _ in range(8):
+        pts += [pts[-1] + rng.uniform(0.0, 0.25) * xov, max(pts[-1] - rng.uniform(0.0, 0.3), -0.04)]
+    pts += [1.1 * xov, 1.1 * xov - 0.35, 1.2 * xov, -0.05]
+    x = _path(pts, step=2e-5)
+    s = md.new_coupler_state()
+    f = np.empty_like(x)
+    checked = 0
+    for i, xi in enumerate(x):
+        f[i] = cd.coupler_force(p, T0, 0, buf, nb, s, xi)
+        if i % 7919 == 0 and i:
+            a, st = cd.coupler_energy(p, T0, 0, buf, nb, s, xi)
+            w = _work(x[: i + 1], f[: i + 1])
+            assert a + st == pytest.approx(w, rel=2e-5, abs=1e-3 * fb * 1e-3), (i, xi)
+            checked += 1
+    assert checked > 10 and np.min(f) < 0.0
+    if which == "intermediate_coupler":
+        assert s[cd.CS_BUCKLED] == 1.0
+    else:
+        assert s[cd.CS_SHEARED] == 1.0
