@@ -165,3 +165,16 @@ def test_buffer_curve_rules_against_the_coupler():
     msg = _problems(_buffer([[0.0, 0.0], [0.1, 1.6e6]]))
     assert "collapse_tube.force = 1500000.0: must exceed the buffer limit force the last force of buffer.curve = " \
            "1600000.0 N" in msg, msg
+
+
+def test_a_buffer_csv_is_read_relative_to_its_yaml(tmp_path, paper_path, monkeypatch):
+    (tmp_path / "buffer.csv").write_text("x [m], F [N]\n0, 0\n0.04, 2.0e5\n0.1, 1.0e6\n")
+    p = tmp_path / "case.yaml"
+    p.write_text(f"extends: {paper_path}\ndevices:\n  heading_coupler:\n    buffer:\n      curve: buffer.csv\n"
+                 "      stiffness: null\n      stroke: null\n")
+    monkeypatch.chdir("/")
+    c = crash_env.load_config(p)
+    assert c.devices.heading_coupler.buffer.curve == tuple(map(tuple, BUF_GOOD))
+    (tmp_path / "buffer.csv").unlink()
+    msg = _problems(None, p)
+    assert f"{BUF}: curve: curve file " in msg and "buffer.csv" in msg and "does not exist" in msg, msg
