@@ -413,15 +413,16 @@ class RobustProblem(Problem):
 
         configs = [c for d in designs for c in self.sample_configs(d)]
         results = simulate_rows(configs, threads=threads) if configs else []
-        out = []
-        for k in range(len(designs)):
-            rows = results[k * self.samples:(k + 1) * self.samples]
-            tcss = np.array([float(r.tcss) if r.ok and r.tcss is not None and math.isfinite(r.tcss)
-                             else float(self.failure_tcss) for r in rows])
-            failures = sum(not (r.ok and r.tcss is not None and math.isfinite(r.tcss)) for r in rows)
-            out.append(RobustScore(risk(tcss, self.measure, float(self.alpha)), self.measure, float(self.alpha), tcss,
-                                   tuple(str(r.status) for r in rows), int(failures)))
-        return out
+        return [self.score(results[k * self.samples:(k + 1) * self.samples]) for k in range(len(designs))]
+
+    def score(self, results) -> RobustScore:
+        """The :class:`RobustScore` of one design's runs over the sample (in the sample's order):
+        a run without a finite TCSS counts as ``failure_tcss``."""
+        tcss = np.array([float(r.tcss) if r.ok and r.tcss is not None and math.isfinite(r.tcss)
+                         else float(self.failure_tcss) for r in results])
+        failures = sum(not (r.ok and r.tcss is not None and math.isfinite(r.tcss)) for r in results)
+        return RobustScore(risk(tcss, self.measure, float(self.alpha)), self.measure, float(self.alpha), tcss,
+                           tuple(str(r.status) for r in results), int(failures))
 
 
 def problem(config: "str | os.PathLike | Mapping | Config" = "paper",
