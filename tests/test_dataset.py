@@ -5,6 +5,7 @@ from __future__ import annotations
 import builtins
 import json
 import math
+import sys
 
 import pytest
 
@@ -60,17 +61,26 @@ def test_dataset_without_pandas_is_a_list_of_dicts(monkeypatch):
         assert isinstance(r["tube_force"], float) and math.isfinite(r["tube_force"])
 
 
-def test_to_parquet_names_its_extra_or_round_trips(tmp_path):
+def test_to_parquet_without_pyarrow_names_its_extra(monkeypatch, tmp_path):
+    """The core install has no pyarrow: writing Parquet says which extra brings it (the shipped
+    file is CSV for that reason)."""
     from crash_env.datasets import to_parquet
     from crash_env.extras import MissingExtraError
 
-    try:
-        import pyarrow  # noqa: F401
-    except ImportError:
-        with pytest.raises(MissingExtraError, match=r"crash-env\[analysis\]"):
-            to_parquet(tmp_path / "d.parquet")
-        return
-    import pandas as pd
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # import pyarrow raises ImportError, installed or not
+    with pytest.raises(MissingExtraError, match=r"crash-env\[analysis\]"):
+        to_parquet(tmp_path / "d.parquet")
+    assert not (tmp_path / "d.parquet").exists()
+
+
+def test_the_parquet_copy_round_trips_every_row_and_dtype(tmp_path):
+    """With the analysis extra (pyarrow): the Parquet copy loads to the CSV's frame, the robust
+    task's rows included (skipped without pyarrow; CI installs it through the test extra)."""
+    pytest.importorskip("pyarrow")
+    pd = pytest.importorskip("pandas")
+    from crash_env.datasets import to_parquet
 
     out = to_parquet(tmp_path / "d.parquet")
-    assert crash_env.dataset(out).equals(crash_env.dataset())
+    back, csv_df = crash_env.dataset(out), crash_env.dataset()
+    pd.testing.assert_frame_equal(back, csv_df, check_exact=True)
+    assert (back["task"] == "TrainCrash-robust-v1").sum() == task("TrainCrash-robust-v1").record["long_run"]["simulations"]

@@ -5,7 +5,10 @@ indicators, status and TCSS out).
 
 ``crash_env.dataset()`` loads it: a pandas DataFrame when pandas is installed (the ``analysis``
 extra), else a list of dicts (one per row; numbers as int / float, an empty cell as None).
-``to_parquet(path)`` writes it as Parquet (pandas and pyarrow, the ``analysis`` extra).
+``to_parquet(path)`` writes it as Parquet (pandas and pyarrow, the ``analysis`` extra) and
+``dataset("x.parquet")`` reads that copy. The shipped file stays CSV: the core install has neither
+pandas nor pyarrow (pyarrow alone is a 55 MB wheel), and a gzipped CSV of exact ``repr`` floats is
+read by the standard library.
 
 Columns (:data:`COLUMNS`): ``dataset_version``; ``task`` (the task id), ``method``, ``seed``,
 ``trial`` (the search that chose the design and its trial number), ``context`` (the index of the
