@@ -42,6 +42,27 @@ def run_optuna(method: str, budget: int, seed: int, env_kw: dict, *, with_design
     return (values, [t.user_attrs["design"] for t in trials]) if with_designs else values
 
 
+def run_optuna_task(method: str, budget: int, seed: int, task_id: str, *, times: list | None = None) -> list[float]:
+    """The task values of each trial in order of an in-memory Optuna study of ``budget`` trials on
+    a versioned task (``optuna_search.make_task_objective``: each design scored by
+    ``crash_env.tasks.Task.evaluate``, a robust task's over its whole sample), the sampler and
+    ``n_startup_trials`` as :func:`run_optuna`'s; ``times`` as there."""
+    import time
+
+    import optuna
+
+    import crash_env
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    t = crash_env.task(task_id)
+    n_startup = min(10, max(1, budget // 4))
+    study = optuna.create_study(sampler=optuna_search.make_sampler(method, seed, n_startup=n_startup))
+    t0 = time.perf_counter()
+    callbacks = [lambda _study, _trial: times.append(time.perf_counter() - t0)] if times is not None else None
+    study.optimize(optuna_search.make_task_objective(t), n_trials=budget, callbacks=callbacks)
+    return [tr.value for tr in sorted(study.trials, key=lambda tr: tr.number)]
+
+
 def seed_stats(finals: list[float]) -> dict:
     """Median, mean, standard deviation (0 for one seed), best and worst of the final best TCSS
     per seed."""

@@ -10,8 +10,14 @@ as in ``agents.optuna_search``, in-memory studies; ``nsga2`` only on a two-objec
 ``configs/agents/<algo>.yaml`` unchanged, evaluation and checkpoint callbacks off; one-objective
 fixed-scenario problems). Failed runs count as the problem's ``failure_tcss`` for every method.
 
-``--task ID`` (repeatable; the versioned tasks of ``crash_env.tasks`` with the fixed scenario):
-each task's config, space, fidelity (``fast``), failure charge and budget. Without ``--task``:
+``--task ID`` (repeatable; the versioned tasks of ``crash_env.tasks`` with the fixed scenario,
+the robust one included; not the contextual and constrained ones):
+each task's config, space, fidelity (``fast``), failure charge and budget. On the robust task
+(``TrainCrash-robust-v1``) a method's evaluation is one design scored by the task (the risk
+measure over its fixed sample, ``samples`` simulations), the Optuna methods through
+``optuna_search.make_task_objective``; PPO and SAC are not run there (one update of either needs
+more designs than ``--rl-budget`` of the other tasks buys at ``samples`` simulations a design:
+the table says why). Without ``--task``:
 one problem from ``--config``, ``--space``, ``--set``, ``--budget``. ``--rl-budget``: the
 simulations of PPO and SAC (default the budget): PPO updates once per ``n_steps x n_envs`` (128
 in ppo.yaml) simulations and SAC learns after ``learning_starts`` (64), so at budget 50 neither
@@ -36,6 +42,13 @@ the statistics; ``--json PATH`` writes it there too), ``table.md``, ``provenance
 ``best_vs_simulations.png`` (per task: the IQM score so far against simulations and against
 wall time). The benchmark's reference tables render ``benchmarks/evaluate_stats.json``
 (``python -m agents.reference --render``).
+
+``--merge A.json B.json ... --json OUT``: one statistics file from the ``stats.json`` of several
+evaluations on different tasks (a task added later is evaluated alone, not the others again):
+their runs side by side and the statistics computed again over all of them (the aggregate over
+every task); refused unless they share the model fingerprint, config hash, fidelity, seeds, the
+bootstrap's resamples and RL budget, and no task is in two of them. ``merged_from`` keeps each
+source's command, machine, start and wall time.
 """
 
 from __future__ import annotations
@@ -55,7 +68,7 @@ from crash_env.config import FIDELITIES
 from crash_env.provenance import command_line
 
 from . import stats, train_sb3
-from .common import run_optuna
+from .common import run_optuna, run_optuna_task
 
 METHODS = ("random", "random2", "tpe", "gp", "cmaes", "nsga2", "ppo", "sac")
 RL = ("ppo", "sac")
@@ -129,9 +142,14 @@ def task_problem(task_id: str) -> dict:
                            "evaluated here (scores over contexts / feasibility); give a fixed-scenario task"], "task")
     r = t.record
     mo = t.multi_objective
+    measure = "hypervolume" if mo else "tcss"
+    if t.robust:
+        rb = r["robust"]
+        measure = f"{rb['measure']}_{rb['alpha']:g} of TCSS over {rb['samples']} rows"
     return {"task": task_id, "env": {**t.env_kwargs()}, "budget": r["budget"],
-            "measure": "hypervolume" if mo else "tcss", "reference_point": r.get("reference_point"),
-            "best_known": r["best_known"]["value"], "best_known_from": "task record"}
+            "measure": measure, "reference_point": r.get("reference_point"),
+            "best_known": r["best_known"]["value"], "best_known_from": "task record",
+            **({"robust": r["robust"]} if t.robust else {})}
 
 
 def methods_for(problem: dict, methods) -> tuple[list[str], dict[str, str]]:
@@ -139,7 +157,14 @@ def methods_for(problem: dict, methods) -> tuple[list[str], dict[str, str]]:
     mo = problem["measure"] == "hypervolume"
     run, skipped = [], {}
     for m in methods:
-        if mo and m in ONE_OBJECTIVE_ONLY:
+        if problem.get("robust") and m in RL:
+            settings = rl_settings(m, problem["budget"], 0, problem["env"], None)
+            hp, n = settings["hyperparameters"], settings["training"]["n_envs"]
+            first = hp.get("n_steps", 2048) * n if m == "ppo" else hp.get("learning_starts", 100) + 1
+            skipped[m] = (f"not run on the robust task: its first update needs {first} designs "
+                          f"({first * problem['robust']['samples']} simulations), the budget is {problem['budget']} "
+                          "designs")
+        elif mo and m in ONE_OBJECTIVE_ONLY:
             skipped[m] = "one objective only"
         elif not mo and m in TWO_OBJECTIVES_ONLY:
             skipped[m] = "a two-objective method"
@@ -161,7 +186,10 @@ def run_one(method: str, problem: dict, seed: int, out: Path, *, rl_budget: int,
     else:
         sampler = "random" if method == "random2" else method
         s = seed + CONTROL_SEED_OFFSET if method == "random2" else seed
-        values = run_optuna(sampler, budget, s, env_kw, times=times, two_objective=mo)
+        if problem.get("robust"):
+            values = run_optuna_task(sampler, budget, s, problem["task"], times=times)
+        else:
+            values = run_optuna(sampler, budget, s, env_kw, times=times, two_objective=mo)
         updates = task_budget_updates = None
     if len(values) < budget:
         raise RuntimeError(f"{method} seed {seed}: only {len(values)} of {budget} simulations")
@@ -374,6 +402,54 @@ def _plot(problems, runs, path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
+def merge(paths: list[Path], json_path: Path, command: str) -> dict:
+    """One statistics file from several evaluations' ``stats.json`` (module docstring)."""
+    from crash_env.config import ConfigError
+
+    srcs = [json.loads(Path(p).read_text(encoding="utf-8")) for p in paths]
+    problems = []
+    for key in ("model_fingerprint", "config_hash", "fidelity", "seeds", "crash_env_version"):
+        vals = {json.dumps(s["provenance"].get(key)) for s in srcs}
+        if len(vals) > 1:
+            problems.append(f"--merge: the evaluations differ in {key} ({sorted(vals)}): merge only runs of one model, "
+                            "config and seeds")
+    for key in ("rl_budget",):
+        if len({json.dumps(s.get(key)) for s in srcs}) > 1:
+            problems.append(f"--merge: the evaluations differ in {key}")
+    if len({s["statistics"]["n_resamples"] for s in srcs}) > 1:
+        problems.append("--merge: the evaluations differ in the bootstrap's resamples")
+    seen: dict[str, str] = {}
+    for p, s in zip(paths, srcs):
+        if not s.get("complete"):
+            problems.append(f"--merge {p}: an evaluation that did not finish (complete false)")
+        for label in s["runs"]:
+            if label in seen:
+                problems.append(f"--merge: task {label} is in {seen[label]} and {p}: merge distinct tasks")
+            seen[label] = str(p)
+    if problems:
+        raise ConfigError(problems, "agents.evaluate --merge")
+    runs, skipped, problems_ = {}, {}, []
+    for s in srcs:
+        for label, rec in s["statistics"]["tasks"].items():
+            p = task_problem(label) if rec["problem"].get("task") else dict(rec["problem"])
+            p["label"] = label
+            problems_.append(p)
+            runs[label] = s["runs"][label]
+            skipped[label] = rec["skipped"]
+    summary = summarise(problems_, runs, skipped, n_resamples=srcs[0]["statistics"]["n_resamples"])
+    methods = [m for m in METHODS if any(m in s["methods"] for s in srcs)]
+    data = {"provenance": {**srcs[0]["provenance"], "command": command}, "machine": srcs[0].get("machine"),
+            "started": min(s.get("started", "?") for s in srcs), "methods": methods, "seeds": srcs[0]["seeds"],
+            "rl_budget": srcs[0].get("rl_budget"), "complete": True, "wall_s": sum(s["wall_s"] for s in srcs),
+            "merged_from": [{"command": s["provenance"]["command"], "machine": s.get("machine"),
+                             "started": s.get("started"), "wall_s": s["wall_s"], "tasks": list(s["runs"]),
+                             **({"note": s["note"]} if s.get("note") else {})} for s in srcs],
+            "runs": runs, "statistics": summary}
+    json_path.parent.mkdir(parents=True, exist_ok=True)
+    json_path.write_text(json.dumps(data, indent=None, default=str) + "\n", encoding="utf-8")
+    return data
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m agents.evaluate", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -394,7 +470,20 @@ def main(argv=None) -> int:
     p.add_argument("--bootstrap", type=int, default=stats.N_RESAMPLES, help="bootstrap resamples")
     p.add_argument("--out", type=Path, default=Path("runs") / "evaluate")
     p.add_argument("--json", type=Path, default=None, help="also write stats.json here (benchmarks/evaluate_stats.json)")
+    p.add_argument("--merge", type=Path, nargs="+", default=None, metavar="STATS_JSON",
+                   help="merge these evaluations' stats.json (distinct tasks) into --json; runs nothing")
     args = p.parse_args(argv)
+    if args.merge:
+        if args.json is None:
+            p.error("--merge needs --json OUT")
+        from crash_env.config import ConfigError
+
+        try:
+            data = merge(args.merge, args.json, command_line(p.prog, argv))
+        except ConfigError as exc:
+            p.error("; ".join(exc.problems))
+        print(table_markdown(data["statistics"]))
+        return 0
     methods = args.methods or [m for m in METHODS if args.task or m != "random2"]
     bad = [m for m in methods if m not in METHODS]
     problems = [f"--methods {bad}: must be among {list(METHODS)}"] if bad else []

@@ -9,6 +9,7 @@ import pytest
 from scipy import stats as st
 
 from agents import evaluate, stats
+from crash_env.config import ConfigError
 
 TINY = ["--config", "configs/tiny.yaml", "--fidelity", "fast"]
 
@@ -169,3 +170,32 @@ def test_one_run_per_task_has_no_interval():
         stats.iqm_interval({"a": [1.0, 2.0], "b": [3.0]})
     with pytest.raises(ValueError, match="at least 2 runs per task"):
         stats.poi_interval({"a": [1.0]}, {"a": [2.0, 3.0]})
+
+
+def test_merge_of_evaluations_on_distinct_tasks_is_one_evaluation(tmp_path):
+    """The committed evaluation split by task into two files and merged again gives its runs and
+    statistics back (the aggregate recomputed over both); two files with one task, or of other
+    seeds, are refused naming why."""
+    from agents import reference
+
+    data = reference.read_stats()
+    labels = list(data["runs"])
+    paths = []
+    for k, part in enumerate((labels[:1], labels[1:])):
+        d = json.loads(json.dumps(data))
+        d["runs"] = {t: d["runs"][t] for t in part}
+        d["statistics"]["tasks"] = {t: d["statistics"]["tasks"][t] for t in part}
+        d.pop("merged_from", None)
+        paths.append(tmp_path / f"part{k}.json")
+        paths[-1].write_text(json.dumps(d))
+    out = evaluate.merge(paths, tmp_path / "merged.json", "python -m agents.evaluate --merge ...")
+    assert out["runs"] == data["runs"] and out["complete"]
+    assert json.loads(json.dumps(out["statistics"])) == data["statistics"]
+    assert [m["tasks"] for m in out["merged_from"]] == [labels[:1], labels[1:]]
+    with pytest.raises(ConfigError, match="is in .* merge distinct tasks"):
+        evaluate.merge([paths[0], paths[0]], tmp_path / "x.json", "c")
+    other = json.loads(paths[1].read_text())
+    other["provenance"]["seeds"] = [0, 1]
+    paths[1].write_text(json.dumps(other))
+    with pytest.raises(ConfigError, match="differ in seeds"):
+        evaluate.merge(paths, tmp_path / "x.json", "c")
