@@ -1,7 +1,8 @@
 """Best-known values of the versioned tasks (crash_env.tasks) and the dataset of every design
 they evaluated: one long run, several methods, at least 20 x each task's budget.
 
-    nice python -m agents.best_known                 # every task (about 12 min of CPU, 2 workers)
+    nice python -m agents.best_known                 # every task (about 21 min, 2 workers)
+    nice python -m agents.best_known --task TrainCrash-robust-v1   # one task again, the others kept
     python -m agents.best_known --quick --out DIR    # a tiny plan, to try the pipeline
     python -m agents.best_known --refingerprint      # after a bitwise-equal refactor of the model
 
@@ -20,6 +21,11 @@ were scored on, the best-known value and design, for the two-objective task the 
 and its hypervolume, and what the run did: evaluations per method, wall time, command) and
 ``src/crash_env/designs-v1.csv.gz`` (one row per simulation: the dataset of
 ``crash_env.dataset()``, columns ``crash_env.datasets.COLUMNS``).
+
+``--task ID`` (repeatable): only these tasks' searches run; the other tasks' records in
+``tasks.json`` and their rows of the dataset are kept as they are (byte for byte), so a task added
+later (``TrainCrash-robust-v1``) gets its long run without re-running the others. The ``meta`` of
+``tasks.json`` keeps the first run's and lists the later ones under ``updates``.
 
 ``--refingerprint``: when the model fingerprint (or the config hash: a schema that grew a field at
 its default) changed but the model's numbers did not (a
@@ -64,6 +70,16 @@ REFERENCE_POINT = [15.0, 2 * 49.03325]
 _SO = [("tpe", 0, 200), ("tpe", 1, 200), ("cmaes", 2, 200), ("cmaes", 3, 200), ("random", 4, 240)]
 _CONSTRAINED = [("tpe", 0, 200), ("tpe", 1, 200), ("nsga2", 2, 200), ("nsga2", 3, 200), ("random", 4, 240)]
 _MO = [("nsga2", 0, 200), ("nsga2", 1, 200), ("tpe", 2, 200), ("tpe", 3, 200), ("random", 4, 240)]
+#: the robust task: 25 x its budget of 20 designs, each design ``samples`` simulations (16: 8000 in
+#: all, about 10 min on 2 cores; the sample size argued in docs/benchmark.md from
+#: benchmarks/robust_sample_size.json)
+_ROBUST = [("tpe", 0, 100), ("tpe", 1, 100), ("cmaes", 2, 100), ("cmaes", 3, 100), ("random", 4, 100)]
+#: the robust task's sample: CVaR at 0.75 (the mean of the worst quarter of the rows: 4 of 16)
+#: of the TCSS over 16 rows of every free entry of paper.yaml's uncertainty section, drawn from
+#: numpy.random.default_rng(0) ([assumption] a benchmark constant, not a physical value: 0.75 as
+#: benchmarks/robust_reference.py and the uncertainty issue; 16 rows from the spread of the
+#: estimate across sample seeds, benchmarks/robust_sample_size.json, docs/benchmark.md)
+ROBUST = {"measure": "cvar", "alpha": 0.75, "samples": 16, "seed": 0}
 
 
 def _contexts(n: int, seed: int) -> list[dict[str, float]]:
@@ -101,6 +117,11 @@ def definitions() -> list[dict[str, Any]]:
          "plan": _CONSTRAINED,
          "description": "extended space, minimise TCSS subject to every vehicle's EN 15227 indicators within "
                         "the TCSS limits (indices <= 0) and a normal end"},
+        {**base, "id": "TrainCrash-robust-v1", "space": "table4", "robust": dict(ROBUST), "budget": 20,
+         "plan": _ROBUST,
+         "description": "table4 at the fixed 48 km/h collision over a fixed sample of the uncertain model values "
+                        "(robust: 16 rows, seed 0); score: CVaR_0.75 of the TCSS over the rows (failure = "
+                        "failure_tcss); budget in designs (x 16 simulations)"},
     ]
 
 
@@ -178,7 +199,7 @@ def _family(record: dict) -> str:
     """What makes two tasks simulate the same runs: config, overrides, space and scenario (a
     contextual task only with itself)."""
     return json.dumps([record["config"], record["overrides"], record["space"], record["scenario"],
-                       record["contexts"]], sort_keys=True)
+                       record["contexts"], record.get("robust")], sort_keys=True)
 
 
 def candidates(record: dict, jobs: list[dict]) -> list[dict]:
@@ -224,7 +245,9 @@ def summarise(record: dict, jobs: list[dict], siblings: list[dict] = ()) -> dict
         best = min((t["values"][0] for t in ok), default=None)
         per.setdefault(j["method"], []).append({"seed": j["seed"], "evaluations": len(j["trials"]),
                                                 "best_feasible_tcss": best, "wall_s": round(j["wall_s"], 1)})
-    if record["contexts"]:  # a contextual task: its own trials (their values are the means over the contexts)
+    if record["contexts"] or record.get("robust"):
+        # a contextual or robust task: its own trials (their values: the means over the contexts, the
+        # risk measure over the sample rows)
         pool = [{"task": record["id"], **t} for t in trials]
     else:
         pool = candidates(record, list(jobs) + list(siblings))
@@ -271,13 +294,29 @@ def _init_worker():
     os.environ["NUMBA_NUM_THREADS"] = "1"
 
 
-def write_dataset(path: Path, rows: list[dict]) -> None:
+def kept_dataset_lines(path: Path, drop: set[str]) -> list[str]:
+    """The lines (header left out) of the dataset at ``path`` whose task is not in ``drop``, as
+    written (so a partial run keeps the other tasks' rows byte for byte)."""
+    from crash_env.datasets import COLUMNS
+
+    text = gzip.decompress(path.read_bytes()).decode()
+    lines = text.splitlines()
+    if tuple(next(csv.reader([lines[0]]))) != COLUMNS:
+        raise RuntimeError(f"{path}: its columns are not crash_env.datasets.COLUMNS: write it whole again "
+                           "(python -m agents.best_known)")
+    col = COLUMNS.index("task")
+    return [ln for ln in lines[1:] if next(csv.reader([ln]))[col] not in drop]
+
+
+def write_dataset(path: Path, rows: list[dict], kept: list[str] = ()) -> None:
     from crash_env.datasets import COLUMNS
     from crash_env.files import atomic_write
 
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(COLUMNS)
+    for ln in kept:
+        buf.write(ln + "\n")
     for r in rows:
         w.writerow(["" if r.get(c) is None else repr(r[c]) if isinstance(r[c], float) else r[c] for c in COLUMNS])
     data = gzip.compress(buf.getvalue().encode(), compresslevel=9, mtime=0)  # no timestamp: same rows, same bytes
@@ -291,6 +330,14 @@ def run(args) -> dict:
     from crash_env.tasks import definition_hash, space_record
 
     defs = definitions()
+    every = [d["id"] for d in defs]
+    if args.task:
+        source = Path(args.tasks_json) if Path(args.tasks_json).is_file() else TASKS_JSON
+        old = {r["id"]: r for r in json.loads(source.read_text())["tasks"]}
+        old_meta = json.loads(source.read_text())["meta"]
+        kept_lines = kept_dataset_lines(Path(args.dataset) if Path(args.dataset).is_file() else DATASET,
+                                        set(args.task))
+        defs = [d for d in defs if d["id"] in args.task]
     if args.quick:
         for d in defs:
             d["plan"] = [(m, s, 4) for m, s, _ in d["plan"][::2]]
@@ -317,7 +364,11 @@ def run(args) -> dict:
 
             with open(args.keep_jobs, "wb") as fh:
                 pickle.dump((jobs, wall), fh)
+    command = COMMAND + (" --quick" if args.quick else "") + "".join(f" --task {t}" for t in args.task or ())
     out_tasks, rows = [], []
+    if args.task:  # the other tasks' records as they were, in the order of definitions()
+        new = {d["id"] for d in defs}
+        out_tasks = [old[i] for i in every if i in old and i not in new]
     for d in defs:
         rec = records[d["id"]]
         mine = [j for j in jobs if j["id"] == d["id"]]
@@ -329,15 +380,25 @@ def run(args) -> dict:
         rec["definition_hash"] = definition_hash(rec)
         siblings = [j for j in jobs if j["id"] != d["id"] and _family(records[j["id"]]) == _family(rec)]
         rec.update(summarise(rec, mine, siblings))
+        rec["long_run"]["command"] = command
         out_tasks.append(rec)
-        rows += [r for j in mine for r in j["rows"]]
-    meta = {"generated_by": COMMAND + (" --quick" if args.quick else ""), "wall_s": round(wall, 1),
-            "workers": args.workers, "machine": f"{platform.machine()}, {os.cpu_count()} cores",
-            "crash_env_version": __version__, "date": time.strftime("%Y-%m-%d"),
-            "dataset": Path(args.dataset).name, "dataset_rows": len(rows)}
+        rows += [{**r, "command": command} for j in mine for r in j["rows"]]
+    run_meta = {"wall_s": round(wall, 1), "workers": args.workers,
+                "machine": f"{platform.machine()}, {os.cpu_count()} cores", "crash_env_version": __version__,
+                "date": time.strftime("%Y-%m-%d")}
+    if args.task:
+        meta = dict(old_meta)
+        meta["updates"] = [u for u in meta.get("updates", []) if set(u["tasks"]) - set(args.task)]
+        meta["updates"].append({"command": command, "tasks": list(args.task), **run_meta, "dataset_rows": len(rows)})
+        meta["dataset_rows"] = len(kept_lines) + len(rows)
+        order = {i: k for k, i in enumerate(every)}
+        out_tasks.sort(key=lambda r: order.get(r["id"], len(order)))
+    else:
+        kept_lines = []
+        meta = {"generated_by": command, **run_meta, "dataset": Path(args.dataset).name, "dataset_rows": len(rows)}
     text = json.dumps({"meta": meta, "tasks": out_tasks}, indent=1) + "\n"
     atomic_write(Path(args.tasks_json), lambda fh: fh.write(text), "w")
-    write_dataset(Path(args.dataset), rows)
+    write_dataset(Path(args.dataset), rows, kept_lines)
     return meta
 
 
@@ -385,11 +446,29 @@ def main(argv=None) -> int:
     p.add_argument("--dataset", default=str(DATASET))
     p.add_argument("--out", type=Path, default=None, help="write tasks.json and the dataset into this folder")
     p.add_argument("--refingerprint", action="store_true")
+    p.add_argument("--task", action="append", default=None, metavar="ID",
+                   help="only this task's long run (repeatable); the others' records and dataset rows are kept")
     p.add_argument("--keep-jobs", default=None, metavar="PKL", help="also pickle the searches' raw results here")
     p.add_argument("--from-jobs", default=None, metavar="PKL", help="summarise the searches of --keep-jobs again")
     args = p.parse_args(argv)
     if args.workers < 1:
         p.error(f"--workers {args.workers}: must be >= 1")
+    if args.task:
+        defs = definitions()
+        ids = [d["id"] for d in defs]
+        bad = [t for t in args.task if t not in ids]
+        if bad:
+            from crash_env.config.base import did_you_mean
+
+            p.error("; ".join(f"--task {t}: not a task of agents.best_known.definitions() ({ids})"
+                              + did_you_mean(t, ids) for t in bad))
+        fam = {d["id"]: _family({**d, "robust": d.get("robust")}) for d in defs}
+        for t in args.task:
+            left = [i for i in ids if i != t and fam[i] == fam[t] and i not in args.task]
+            if left:
+                p.error(f"--task {t}: its best known pools the designs of {left} (the same runs): give them too")
+        if args.refingerprint:
+            p.error("--task and --refingerprint: --refingerprint checks every task")
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         args.tasks_json, args.dataset = str(args.out / "tasks.json"), str(args.out / DATASET.name)

@@ -539,7 +539,11 @@ def read_stats(path: Path | None = None) -> dict | None:
 
 
 def _stats_command(ev: dict) -> str:
-    """The recorded command, its ``--out`` (a scratch folder) left out."""
+    """The recorded command, its ``--out`` (a scratch folder) left out; a merged file's: each
+    source's, then the merge."""
+    if ev.get("merged_from"):
+        return "; ".join(_stats_command({"provenance": {"command": m["command"]}}) for m in ev["merged_from"]) + \
+            "; merged by " + _stats_command({"provenance": ev["provenance"]})
     words = ev["provenance"]["command"].split()
     out = []
     skip = False
@@ -660,11 +664,20 @@ def render_tasks(path: Path | None = None) -> list[str]:
                 f"{t.split('-')[1]} {m}" for t, m in sorted({(f["task"], f["method"]) for f in bk["front"]}))
         else:
             src = "" if bk.get("task", r["id"]) == r["id"] else f"`{bk['task']}`'s "
-            best, found = f"TCSS {bk['value']:.4f}", f"{src}{bk['method']}, seed {bk['seed']}, trial {bk['trial']}"
+            rb = r.get("robust")
+            what = f"{'CVaR' if rb['measure'] == 'cvar' else rb['measure']}_{rb['alpha']:g} of TCSS" if rb else "TCSS"
+            best, found = f"{what} {bk['value']:.4f}", f"{src}{bk['method']}, seed {bk['seed']}, trial {bk['trial']}"
         scen = "fixed 48 km/h" if r["scenario"] == "fixed" else f"{len(r['contexts'])} random contexts"
+        if r.get("robust"):
+            scen += f", {r['robust']['samples']} rows of the uncertain values (seed {r['robust']['seed']})"
+            obj = f"{r['robust']['measure']}_{r['robust']['alpha']:g}({obj})"
         out.append(_t("doc.task_row", id=r["id"], space=r["space"], scenario=scen, objective=obj, budget=r["budget"],
                       best=best, found=found, evaluations=run["evaluations"], multiple=f"{run['budget_multiple']:.1f}",
                       feasible=f"{run['feasible_share']:.0%}"))
+    for u in M.get("updates", []):  # a task's long run taken later, the others' records kept
+        out.append(_t("doc.tasks_update", command=u["command"], wall=f"{u['wall_s']:.0f}", machine=u["machine"],
+                      workers=u["workers"], date=u["date"], rows=u["dataset_rows"],
+                      tasks=", ".join(f"`{t}`" for t in u["tasks"])))
     out.append(_t("doc.tasks_tail"))
     for r in data["tasks"]:
         parts = []
@@ -680,12 +693,48 @@ def render_tasks(path: Path | None = None) -> list[str]:
              (("constrained_best", con), ("extended_best", ext))}
     front = (mo["best_known"] or {}).get("front") or [{"values": [math.nan, math.nan]}]
     tc, acc = [f["values"][0] for f in front], [f["values"][1] for f in front]
+    rob = next((r for r in data["tasks"] if r.get("robust")), None)
     out += ["", _t("doc.tasks_notes", reference_point=mo["reference_point"], failure_tcss=f"{mo['failure_tcss']:g}",
                    front=len(front), front_tcss_low=f"{min(tc):.3f}", front_tcss_high=f"{max(tc):.3f}",
                    front_acc_low=f"{min(acc):.1f}", front_acc_high=f"{max(acc):.1f}",
                    binding=_t("doc.constrained_same" if shown["constrained_best"] == shown["extended_best"]
                               else "doc.constrained_differs",
-                              infeasible=f"{1 - con['long_run']['feasible_share']:.0%}", **shown)), ""]
+                              infeasible=f"{1 - con['long_run']['feasible_share']:.0%}", **shown))]
+    if rob is not None:
+        rb = rob["robust"]
+        out.append(_t("doc.tasks_robust", samples=rb["samples"], seed=rb["seed"], alpha=f"{rb['alpha']:g}",
+                      worst=round(rb["samples"] * (1 - rb["alpha"])), failure_tcss=f"{rob['failure_tcss']:g}",
+                      budget=rob["budget"], simulations=rob["budget"] * rb["samples"],
+                      infeasible=f"{1 - rob['long_run']['feasible_share']:.0%}"))
+        upd = next((u for u in M.get("updates", []) if rob["id"] in u["tasks"]), None)
+        wall = upd["wall_s"] if upd else M["wall_s"]
+        out += render_robust_sample_size(long_run=f"{rob['long_run']['simulations']} simulations, {wall / 60:.0f} min "
+                                                  f"wall on 2 shared cores")
+    out.append("")
+    return out
+
+
+def render_robust_sample_size(path: Path | None = None, *, long_run: str = "?") -> list[str]:
+    """The robust task's sample size, from ``benchmarks/robust_sample_size.json`` (``python
+    benchmarks/robust_sample_size.py``); nothing if absent."""
+    import json
+
+    path = path or ROOT / "benchmarks" / "robust_sample_size.json"
+    if not path.exists():
+        return []
+    d = json.loads(path.read_text(encoding="utf-8"))
+    names = list(d["designs"])
+    out = ["", _t("doc.robust_sample_size_head", command=d["command"].strip(), wall=f"{d['wall_s']:.0f}",
+                  seeds=", ".join(map(str, d["seeds"])), alpha=f"{d['alpha']:g}"), "",
+           "| rows | " + " | ".join(f"`{n}`: mean +- sd (range)" for n in names) + " | best design per seed |",
+           "|---|" + "---|" * len(names) + "---|"]
+    for n, v in d["sizes"].items():
+        cells = [f"{x['mean']:.1f} +- {x['std']:.1f} ({x['min']:.1f}-{x['max']:.1f})" for x in
+                 (v["designs"][k] for k in names)]
+        best = [o[0] for o in v["order_per_seed"]]
+        top = max(set(best), key=best.count)
+        out.append(f"| {n} | " + " | ".join(cells) + f" | `{top}` in {best.count(top)} of {len(best)} |")
+    out += ["", _t("doc.robust_sample_size_why", long_run=long_run)]
     return out
 
 

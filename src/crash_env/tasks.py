@@ -30,13 +30,24 @@ about 0.04-0.06 s a collision on one core against about 0.6 s at ``paper``; a de
   EN 15227 indicators within the limits the TCSS measures them against (``tcss.*``: wheel lift
   75 % of the flange height, 50 mm car-end crush, 5 g 30 ms acceleration; the TCSS indices
   ``(value - limit) / limit <= 0``) and a normal end (:func:`task_constraints`; values <= 0 are
-  feasible). The best-known value is the best feasible TCSS.
+  feasible). The best-known value is the best feasible TCSS;
+- ``TrainCrash-robust-v1``: ``table4`` at the fixed 48 km/h collision, scored over a fixed sample
+  of the config's uncertain model values (the record's ``robust``: risk measure, level ``alpha``,
+  number of sample rows, sample seed; :meth:`crash_env.benchmark.Problem.robust`, the sample drawn
+  once from ``numpy.random.default_rng(seed)`` over every free entry of the ``uncertainty:``
+  section but those the design or the scenario sets); a design's value is the risk measure
+  (CVaR_0.75: the mean of the worst quarter) of its TCSS over the sample rows, a failed row
+  counting as ``failure_tcss``. One evaluation is one design (``samples`` simulations); the
+  budget counts designs.
 
 The records (definition and results) live in ``crash_env/tasks.json``, which ``import
 crash_env`` reads to register the ids. ``gym.make(id)`` gives a :class:`TaskEnv`: the
 ``TrainCrash-v0`` env with the task's arguments (none of them can be changed: another argument is
 another problem), whose ``info`` adds ``task``, ``objectives`` (TCSS and lead-car acceleration,
-None for a failed run) and, for a constrained task, ``task_constraints`` and ``feasible``.
+None for a failed run) and, for a constrained task, ``task_constraints`` and ``feasible``. A
+robust task's step is one design scored over the whole sample (:meth:`TaskEnv.step`): reward
+``-value`` (minus the risk measure), ``info["objectives"] = {"risk": value}`` and
+``info["robust"]`` the per-row TCSS and statuses.
 """
 
 from __future__ import annotations
@@ -56,13 +67,18 @@ from .config.base import did_you_mean
 from .env import TrainCrashEnv
 
 __all__ = ["TASKS_PATH", "Task", "TaskEnv", "Evaluation", "task", "task_ids", "task_constraints",
-           "definition_hash", "DEFINITION_FIELDS", "CONSTRAINTS", "hypervolume", "pareto_front", "space_record"]
+           "definition_hash", "DEFINITION_FIELDS", "ROBUST_FIELD", "CONSTRAINTS", "hypervolume", "pareto_front", "space_record"]
 
 TASKS_PATH = Path(__file__).with_name("tasks.json")
 
-#: the fields of a record that define the task (hashed by :func:`definition_hash`)
+#: the fields of a record that define the task (hashed by :func:`definition_hash`); a robust task
+#: adds :data:`ROBUST_FIELD`
 DEFINITION_FIELDS = ("id", "config", "overrides", "space", "scenario", "contexts", "objectives", "constraints",
                      "failure_tcss", "failure_acceleration", "budget", "reference_point")
+#: a robust task's definition of its sample: ``{"measure", "alpha", "samples", "seed"}``
+#: (:meth:`crash_env.benchmark.Problem.robust`); absent from the other tasks' records, so their
+#: hashes stay those they were frozen with
+ROBUST_FIELD = "robust"
 
 #: the constraints of a constrained task: name -> meaning (value <= 0: satisfied)
 CONSTRAINTS: dict[str, str] = {
@@ -74,8 +90,10 @@ CONSTRAINTS: dict[str, str] = {
 
 
 def definition_hash(record: Mapping[str, Any]) -> str:
-    """Short hash of a record's :data:`DEFINITION_FIELDS` (canonical JSON)."""
-    text = json.dumps({k: record.get(k) for k in DEFINITION_FIELDS}, sort_keys=True)
+    """Short hash of a record's :data:`DEFINITION_FIELDS` (and :data:`ROBUST_FIELD` where the
+    record has it; canonical JSON)."""
+    fields = DEFINITION_FIELDS + ((ROBUST_FIELD,) if ROBUST_FIELD in record else ())
+    text = json.dumps({k: record.get(k) for k in fields}, sort_keys=True)
     return hashlib.sha1(text.encode()).hexdigest()[:12]
 
 
@@ -137,7 +155,9 @@ class Evaluation:
     task the means over the evaluation contexts. ``constraints``: :func:`task_constraints` (a
     contextual task: the largest over its contexts), empty for an unconstrained task;
     ``feasible``: all <= 0 (True for an unconstrained task whose runs all ended normally).
-    ``runs``: per simulation, the scenario, the result's status and the raw objectives."""
+    ``runs``: per simulation, the scenario, the result's status and the raw objectives (a robust
+    task: per sample row, with its index ``sample``; ``values`` the risk measure over the rows,
+    ``feasible`` no row failed; ``score`` its :class:`crash_env.benchmark.RobustScore`)."""
 
     values: tuple[float, ...]
     constraints: dict[str, float]
@@ -145,6 +165,7 @@ class Evaluation:
     runs: list[dict[str, Any]] = field(default_factory=list)
     results: list[Any] = field(default_factory=list, repr=False)
     configs: list[Any] = field(default_factory=list, repr=False)
+    score: Any = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)
@@ -173,6 +194,20 @@ class Task:
     @property
     def contextual(self) -> bool:
         return self.record["scenario"] == "random"
+
+    @property
+    def robust(self) -> bool:
+        return bool(self.record.get(ROBUST_FIELD))
+
+    @functools.cached_property
+    def robust_problem(self):
+        """A robust task's :class:`crash_env.benchmark.RobustProblem` (its fixed sample), None for
+        the others."""
+        if not self.robust:
+            return None
+        r = self.record[ROBUST_FIELD]
+        return self.problem.robust(r["measure"], r["alpha"], r["samples"], r["seed"],
+                                   failure_tcss=self.record["failure_tcss"])
 
     def env_kwargs(self) -> dict[str, Any]:
         """The ``TrainCrash-v0`` arguments of this task."""
@@ -214,6 +249,8 @@ class Task:
         independent of the batch, so the numbers do not depend on ``threads``."""
         from .simulation import simulate, simulate_batch
 
+        if self.robust:
+            return self._evaluate_robust(design, threads)
         scen = self.scenarios()
         designs = [self.design_space.complete(dict(design(dict(s)) if callable(design) else design)) for s in scen]
         cfgs = [self._setup.config_for(d, s) for d, s in zip(designs, scen)]
@@ -234,6 +271,25 @@ class Task:
         worst = {k: max(c[k] for c in cons) for k in CONSTRAINTS} if cons else {}
         feasible = all(v <= 0 for v in worst.values()) if cons else all(x["ok"] for x in runs)
         return Evaluation(values, worst, feasible, runs, list(results), cfgs)
+
+    def _evaluate_robust(self, design, threads) -> Evaluation:
+        """One design over the robust task's sample: its rows run as one batch
+        (:func:`crash_env.uncertainty.simulate_rows`), scored by ``RobustProblem.score`` (the
+        numbers of ``RobustProblem.evaluate``)."""
+        from .uncertainty import simulate_rows
+
+        if callable(design):
+            raise ConfigError([f"design = {design!r}: a robust task scores one design over its sample, not a policy"],
+                              f"{self.record['id']} evaluate")
+        rp = self.robust_problem
+        d = self.design_space.complete(dict(design))
+        cfgs = rp.sample_configs(d)
+        results = simulate_rows(cfgs, threads=threads)
+        sc = rp.score(results)
+        fixed = dict(self._setup.fixed)
+        runs = [{"design": d, "scenario": fixed, "sample": k, "status": str(res.status), "ok": bool(res.ok),
+                 **self.problem.objective_values(res)} for k, res in enumerate(results)]
+        return Evaluation((float(sc.value),), {}, sc.failures == 0, runs, list(results), cfgs, sc)
 
     def make_env(self, **kwargs) -> "TaskEnv":
         return TaskEnv(self.record["id"], **kwargs)
@@ -280,6 +336,15 @@ class TaskEnv(TrainCrashEnv):
         super().__init__(**self.task.env_kwargs(), **kwargs)
 
     def step(self, action):
+        """One design. A robust task: the design scored over the task's sample (``samples``
+        simulations, one batch), reward ``-value`` (minus the risk measure; a failed row counted
+        as ``failure_tcss`` inside it), ``info``: ``task``, ``design``, ``scenario``,
+        ``action_clipped``, ``objectives = {"risk": value}``, ``feasible`` (no row failed) and
+        ``robust`` (measure, alpha, samples, seed, value, failures, per row ``tcss`` (the charge for
+        a failed row) and ``status``). The other tasks: ``TrainCrash-v0``'s step and info (module
+        docstring)."""
+        if self.task.robust:
+            return self._robust_step(action)
         obs, reward, terminated, truncated, info = super().step(action)
         info["task"] = self.task.record["id"]
         info["objectives"] = {k: self.problem.objective_values(self._last_result)[k] for k in OBJECTIVES}
@@ -288,6 +353,24 @@ class TaskEnv(TrainCrashEnv):
             info["feasible"] = all(v <= 0 for v in info["task_constraints"].values())
         return obs, reward, terminated, truncated, info
 
+    def _robust_step(self, action):
+        import gymnasium as gym
+
+        if self._scenario is None:
+            raise gym.error.ResetNeeded("TaskEnv: call reset() before step()")
+        space = self._setup.space
+        a, clipped = space.check_action(action)
+        design = space.decode(a)
+        ev = self.task.evaluate(design)
+        sc, r = ev.score, self.task.record[ROBUST_FIELD]
+        self._last_result, self._last_config = ev.results[0], ev.configs[0]
+        value = float(sc.value)
+        info = {"task": self.task.record["id"], "design": ev.runs[0]["design"], "scenario": dict(self._scenario),
+                "action_clipped": bool(clipped), "objectives": {"risk": value}, "feasible": bool(ev.feasible),
+                "robust": {**r, "value": value, "failures": int(sc.failures),
+                           "tcss": [float(x) for x in sc.tcss], "status": list(sc.status)}}
+        return self._obs.copy(), -value, True, False, info
+
 
 def task_vector_env(num_envs: int = 1, task_id: str = "", **kwargs):
     """The native vector env (:class:`crash_env.vector.TrainCrashVectorEnv`) with a task's
@@ -295,6 +378,10 @@ def task_vector_env(num_envs: int = 1, task_id: str = "", **kwargs):
     ``threads`` may be given besides."""
     from .vector import TrainCrashVectorEnv
 
+    if task(task_id).robust:
+        raise ConfigError([f"task = {task_id!r}: a robust task has no native vector env (a step is a whole "
+                           "sample's batch already); use gym.make_vec(id, num_envs=n) with the sync or async "
+                           "vectorization_mode"], f"{task_id} arguments")
     bad = [k for k in kwargs if k != "threads"]
     if bad:
         raise ConfigError([f"{k} = {kwargs[k]!r}: a task fixes its arguments (only 'threads' may be given)"

@@ -92,3 +92,33 @@ def test_the_long_run_pipeline_writes_records_and_a_dataset_that_load(tmp_path):
         assert definition_hash(r) == task(r["id"]).record["definition_hash"]
         if r["best_known"] and "front" not in r["best_known"]:  # pooled and re-simulated: the task's own score
             assert task(r["id"]).evaluate(r["best_known"]["design"]).values[0] == r["best_known"]["value"]
+
+
+def test_one_task_again_is_refused_where_its_best_known_pools_other_tasks(capsys):
+    with pytest.raises(SystemExit):
+        best_known.main(["--task", "TrainCrash-extended-v1", "--quick", "--out", "/nonexistent"])
+    assert "pools the designs of ['TrainCrash-mo-v1', 'TrainCrash-constrained-v1']" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        best_known.main(["--task", "TrainCrash-robst-v1"])
+    assert "did you mean 'TrainCrash-robust-v1'" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_one_task_again_keeps_the_other_records_and_rows_byte_for_byte(tmp_path):
+    import gzip
+    import json
+
+    from crash_env.tasks import TASKS_PATH
+
+    assert best_known.main(["--quick", "--workers", "1", "--task", "TrainCrash-robust-v1", "--out", str(tmp_path)]) == 0
+    old, new = json.loads(TASKS_PATH.read_text()), json.loads((tmp_path / "tasks.json").read_text())
+    assert [r["id"] for r in new["tasks"]] == task_ids()
+    assert [r for r in new["tasks"] if r["id"] != "TrainCrash-robust-v1"] == \
+        [r for r in old["tasks"] if r["id"] != "TrainCrash-robust-v1"]
+    assert new["meta"]["updates"][-1]["command"] == "python -m agents.best_known --quick --task TrainCrash-robust-v1"
+    lines = lambda p: gzip.decompress(p.read_bytes()).decode().splitlines()  # noqa: E731
+    keep = [ln for ln in lines(best_known.DATASET) if ",TrainCrash-robust-v1," not in ln]
+    got = lines(tmp_path / best_known.DATASET.name)
+    assert got[:len(keep)] == keep and len(got) == new["meta"]["dataset_rows"] + 1
+    rec = next(r for r in new["tasks"] if r["id"] == "TrainCrash-robust-v1")
+    assert len(got) - len(keep) == rec["long_run"]["simulations"] == rec["long_run"]["evaluations"] * 16

@@ -24,6 +24,7 @@ FROZEN = {
     "TrainCrash-contextual-v1": "70aef7f14759",
     "TrainCrash-mo-v1": "9d73322da9b8",
     "TrainCrash-constrained-v1": "d4748919feda",
+    "TrainCrash-robust-v1": "2ba51be68e20",
 }
 IDS = list(FROZEN)
 
@@ -88,7 +89,9 @@ def test_gym_make_and_both_checkers_pass(task_id):
         sb3_check_env(task(task_id).make_env(), warn=True)
     obs, _ = env.reset(seed=0)
     _, reward, terminated, _, info = env.step(env.action_space.sample())
-    assert terminated and info["task"] == task_id and set(info["objectives"]) == {"tcss", "lead_car_acceleration"}
+    robust = task(task_id).robust
+    assert terminated and info["task"] == task_id
+    assert set(info["objectives"]) == ({"risk"} if robust else {"tcss", "lead_car_acceleration"})
     assert ("task_constraints" in info) == task(task_id).constrained
 
 
@@ -171,3 +174,30 @@ def test_a_constrained_task_reports_its_constraints_through_info():
     assert info["feasible"] == all(v <= 0 for v in info["task_constraints"].values())
     assert bk["constraints"] == t.evaluate(bk["design"]).constraints
     assert all(v <= 0 for v in bk["constraints"].values())
+
+
+def test_a_robust_task_scores_a_design_by_the_risk_measure_over_its_fixed_sample():
+    """The task's value is RobustProblem's (a problem built anew from the record, not the task's
+    own), the env's reward is minus it, and CVaR_0.75 over 16 rows is the mean of the 4 largest
+    TCSS (recomputed here from the rows)."""
+    t = task("TrainCrash-robust-v1")
+    r = t.record["robust"]
+    assert r == {"measure": "cvar", "alpha": 0.75, "samples": 16, "seed": 0}
+    bk = t.record["best_known"]
+    ev = t.evaluate(bk["design"])
+    rp = crash_env.problem(t.record["config"], t.record["space"], t.record["overrides"]).robust(
+        r["measure"], r["alpha"], r["samples"], r["seed"], failure_tcss=t.record["failure_tcss"])
+    sc = rp.evaluate(bk["design"])
+    assert ev.values[0] == sc.value == bk["value"]
+    assert len(ev.runs) == 16 and [x["sample"] for x in ev.runs] == list(range(16))
+    assert sc.value == pytest.approx(float(np.mean(np.sort(sc.tcss)[-4:])), rel=1e-12)
+    # the rows differ: a sample of the uncertain values, not 16 copies of the nominal run
+    assert len(set(sc.tcss.tolist())) > 1
+    env = gym.make("TrainCrash-robust-v1").unwrapped
+    env.reset(seed=0)
+    _, reward, terminated, _, info = env.step(t.design_space.encode(bk["design"]).astype(np.float32))
+    design = info["design"]
+    assert reward == -t.evaluate(design).values[0] == -info["robust"]["value"]
+    assert info["robust"]["tcss"] == [float(x) for x in t.robust_problem.evaluate(design).tcss]
+    with pytest.raises(ConfigError, match="no native vector env"):
+        gym.make_vec("TrainCrash-robust-v1", num_envs=2, vectorization_mode="vector_entry_point")
