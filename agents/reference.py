@@ -596,7 +596,8 @@ def render_stats_doc(ev: dict) -> list[str]:
     P = ev["provenance"]
     taus = [0.0, 0.01, 0.05, 0.1]
     idx = [S["taus"].index(t) for t in taus]
-    out = [_t("doc.stats_head", command=_stats_command(ev), wall=f"{ev['wall_s']:.0f}", machine=ev.get("machine", "?"),
+    robust_here = _t("doc.stats_robust_in" if "TrainCrash-robust-v1" in S["tasks"] else "doc.stats_robust_out")
+    out = [_t("doc.stats_head", robust_here=robust_here, command=_stats_command(ev), wall=f"{ev['wall_s']:.0f}", machine=ev.get("machine", "?"),
               started=ev.get("started", "?"), fingerprint=P["model_fingerprint"], config_hash=P["config_hash"],
               seeds=len(ev["seeds"]), n_resamples=S["n_resamples"])]
     rl_runs = False
