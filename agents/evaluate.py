@@ -161,7 +161,7 @@ def methods_for(problem: dict, methods) -> tuple[list[str], dict[str, str]]:
             settings = rl_settings(m, problem["budget"], 0, problem["env"], None)
             hp, n = settings["hyperparameters"], settings["training"]["n_envs"]
             first = hp.get("n_steps", 2048) * n if m == "ppo" else hp.get("learning_starts", 100) + 1
-            skipped[m] = (f"not run on the robust task: its first update needs {first} designs "
+            skipped[m] = (f"a robust task: its first update needs {first} designs "
                           f"({first * problem['robust']['samples']} simulations), the budget is {problem['budget']} "
                           "designs")
         elif mo and m in ONE_OBJECTIVE_ONLY:
@@ -441,9 +441,9 @@ def merge(paths: list[Path], json_path: Path, command: str) -> dict:
     data = {"provenance": {**srcs[0]["provenance"], "command": command}, "machine": srcs[0].get("machine"),
             "started": min(s.get("started", "?") for s in srcs), "methods": methods, "seeds": srcs[0]["seeds"],
             "rl_budget": srcs[0].get("rl_budget"), "complete": True, "wall_s": sum(s["wall_s"] for s in srcs),
-            "merged_from": [{"command": s["provenance"]["command"], "machine": s.get("machine"),
-                             "started": s.get("started"), "wall_s": s["wall_s"], "tasks": list(s["runs"]),
-                             **({"note": s["note"]} if s.get("note") else {})} for s in srcs],
+            "merged_from": [m for s in srcs for m in (s.get("merged_from") or [  # a merged source: its own sources
+                {"command": s["provenance"]["command"], "machine": s.get("machine"), "started": s.get("started"),
+                 "wall_s": s["wall_s"], "tasks": list(s["runs"]), **({"note": s["note"]} if s.get("note") else {})}])],
             "runs": runs, "statistics": summary}
     json_path.parent.mkdir(parents=True, exist_ok=True)
     json_path.write_text(json.dumps(data, indent=None, default=str) + "\n", encoding="utf-8")

@@ -565,7 +565,10 @@ def _stats_methods(ev: dict) -> list[str]:
 def render_stats_readme(ev: dict, wrap) -> list[str]:
     T = ev["statistics"]["tasks"]
     budget = "/".join(sorted({str(r["problem"]["budget"]) for r in T.values()}))
-    lines = wrap(_t("readme.stats_intro", seeds=len(ev["seeds"]), budget=budget, command=f"`{_stats_command(ev)}`",
+    command = (f"`python -m agents.evaluate --task ...`, {len(ev['merged_from'])} runs merged with `--merge` (each "
+               "command in benchmarks/evaluate_stats.json, `merged_from`)") if ev.get("merged_from") \
+        else f"`{_stats_command(ev)}`"
+    lines = wrap(_t("readme.stats_intro", seeds=len(ev["seeds"]), budget=budget, command=command,
                     minutes=f"{ev['wall_s'] / 60:.0f}", cores=ev.get("machine", "?, ?").split(", ")[1]))
     lines.append(_t("readme.stats_head", columns=" | ".join(f"`{t}`" for t in T), rule="---|" * len(T)))
     for m in _stats_methods(ev):
@@ -581,10 +584,10 @@ def render_stats_readme(ev: dict, wrap) -> list[str]:
                             high=f"{e['iqm_interval'][1]:.3f}", poi=f"{vs['poi']:.2f}" if vs else "-",
                             mark="*" if vs and vs["separated"] else "") + note)
         lines.append(_t("readme.stats_row", method=m, cells=" | ".join(cells)))
-    rl = [_t("readme.stats_rl", method=m, budget=e["at_run_budget"]["budget"], updates=e["updates"],
+    rl = [_t("readme.stats_rl", method=f"{m} ({label.split('-')[1]})", budget=e["at_run_budget"]["budget"], updates=e["updates"],
              iqm=f"{e['at_run_budget']['iqm']:.3f}", low=f"{e['at_run_budget']['iqm_interval'][0]:.3f}",
              high=f"{e['at_run_budget']['iqm_interval'][1]:.3f}")
-          for rec in T.values() for m, e in rec["methods"].items() if "at_run_budget" in e]
+          for label, rec in T.items() for m, e in rec["methods"].items() if "at_run_budget" in e]
     if rl:
         lines += [""] + wrap("Within 50 simulations PPO and SAC do not update (their rows score the initial "
                              "policy's designs); " + "; ".join(rl) + " (not comparable with budget 50).")

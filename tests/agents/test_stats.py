@@ -206,6 +206,6 @@ def test_the_robust_task_is_evaluated_by_its_risk_measure_and_rl_is_not_run_ther
     assert p["robust"]["samples"] == 16 and p["budget"] == 20 and p["measure"].startswith("cvar_0.75")
     run, skipped = evaluate.methods_for(p, list(evaluate.METHODS))
     assert run == ["random", "random2", "tpe", "gp", "cmaes"]
-    assert skipped["ppo"].startswith("not run on the robust task: its first update needs 128 designs (2048 simulations)")
+    assert skipped["ppo"].startswith("a robust task: its first update needs 128 designs (2048 simulations)")
     assert "65 designs" in skipped["sac"] and skipped["nsga2"] == "a two-objective method"
     assert "robust" not in evaluate.task_problem("TrainCrash-table4-v1")
