@@ -340,7 +340,7 @@ def run(args) -> dict:
         defs = [d for d in defs if d["id"] in args.task]
     if args.quick:
         for d in defs:
-            d["plan"] = [(m, s, 4) for m, s, _ in d["plan"][::2]]
+            d["plan"] = [(m, s, 2) for m, s, _ in d["plan"][::2]]
     plan = [(d, m, s, n) for d in sorted(defs, key=lambda d: d["scenario"] != "random") for m, s, n in d["plan"]]
     t0 = time.perf_counter()
     records = {d["id"]: {k: v for k, v in d.items() if k not in ("plan",)} for d in defs}
@@ -440,7 +440,7 @@ def refingerprint(path: Path) -> int:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n\n")[0])
-    p.add_argument("--quick", action="store_true", help="4 trials per search, every other search")
+    p.add_argument("--quick", action="store_true", help="2 trials per search, every other search (a check of the pipeline, not a search)")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--tasks-json", default=str(TASKS_JSON))
     p.add_argument("--dataset", default=str(DATASET))
