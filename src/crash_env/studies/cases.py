@@ -296,11 +296,12 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
           _sweep("anticlimber", "devices.anti_climber.steady_force", (1.0e6, 1.2e6, 1.4e6, 1.6e6, 1.8e6), 1e-3, "kN")),
     Study("sensitivity", "Open parameters, one at a time (low / high around the base config)", "",
           "parameter", "(not a paper study)", _sensitivity, default_modes=("",)),
-    Study("en15227", "EN 15227 scenarios 1 and 2: identical units at 36 km/h, 0 and 40 mm vertical offset; the "
-          "unit against an 80 t wagon with side buffers at 36 km/h",
+    Study("en15227", "EN 15227 scenarios 1 to 3: identical units at 36 km/h, 0 and 40 mm vertical offset; the "
+          "unit against an 80 t wagon with side buffers at 36 km/h; the unit against a 15 t deformable obstacle "
+          "at 110 km/h",
           "scenario.carbody_raise", "vertical offset (moving carbodies raised) [mm]",
-          "(not a paper study) EN 15227 scenarios 1 and 2: wheel lift at most 75 % of the flange height, no "
-          "overriding; the TCSS limits for crush (50 mm) and acceleration (5 g) as in Eq. 24.",
+          "(not a paper study) EN 15227 scenarios 1 to 3: wheel lift at most 75 % of the flange height, no "
+          "overriding (within the unit against the obstacle); the TCSS limits for crush (50 mm) and acceleration (5 g) as in Eq. 24.",
           _en15227, default_modes=("",)),
 )}
 PAPER_STUDIES = ("table4", "height", "pitch", "yaw", "anticlimber")
