@@ -86,8 +86,7 @@ def test_gym_make_and_both_checkers_pass(task_id):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env.unwrapped)
-        if not task(task_id).robust:  # the same TaskEnv class and spaces as the others; its steps cost 16 runs each
-            sb3_check_env(task(task_id).make_env(), warn=True)
+        sb3_check_env(task(task_id).make_env(), warn=True)
     obs, _ = env.reset(seed=0)
     _, reward, terminated, _, info = env.step(env.action_space.sample())
     robust = task(task_id).robust
