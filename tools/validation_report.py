@@ -4,7 +4,7 @@ A tool of the source checkout over the library (not part of the installed packag
 checkout's test ids and reads its committed study results):
 
     crash-env validate --out docs                   # render only (cheap, deterministic, no simulation)
-    crash-env validate --out docs --checks          # first rerun the test suite (pytest), a few minutes
+    crash-env validate --out docs --checks          # first rerun the test suite (pytest) and the conicity table
     python tools/validation_report.py --out docs    # the same, without the CLI
 
 It needs the checkout: this file, the study CSVs in ``docs/validation/`` and, for ``--checks``,
@@ -17,7 +17,9 @@ Inputs, all in ``--results`` (default ``<out>/validation``):
   docs/validation``), sensitivity (``crash-env study sensitivity --out docs/validation``) and
   en15227 (``crash-env study en15227 --out docs/validation``);
 - ``checks.json``: the outcome of every test of the suite (``--checks`` runs pytest in this
-  process with a small recording plugin, from a source checkout).
+  process with a small recording plugin, from a source checkout);
+- ``conicity.json``: the equivalent conicity of the wheel-rail pairs (:func:`compute_conicity`,
+  from the profiles; written with ``--checks``, or when it is missing).
 
 The report is a pure function of those files (no clock, no paths, no simulation), so a test can
 regenerate it and compare with the committed one. Every comparison with the paper is computed
@@ -934,7 +936,9 @@ def main(argv: Sequence[str] | None = None, prog: str = "python tools/validation
             if rows:
                 print(f"wrote {plot_study(n, rows, results / f'{n}.png')}")
     results.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(results / "conicity.json", (json.dumps(compute_conicity(), indent=1) + "\n").encode())
+    if args.checks or not (results / "conicity.json").is_file():  # a computation (about 6 s): with the checks
+        atomic_write_bytes(results / "conicity.json", (json.dumps(compute_conicity(), indent=1) + "\n").encode())
+        print(f"wrote {results / 'conicity.json'}")
     path = write_report(args.out, results)
     print(f"wrote {path}")
     return 0

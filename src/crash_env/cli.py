@@ -132,7 +132,8 @@ def _add_study_parsers(sub) -> None:
                          "(needs a source checkout)",
         description="Render VALIDATION.md from the study CSVs and checks.json in --results (no simulation). "
                     "--checks first reruns the test suite's reference checks (pytest, a few minutes) and "
-                    "rewrites checks.json; --figures redraws the study figures from the CSVs. A thin command "
+                    "rewrites checks.json and conicity.json (the wheel-rail pairs' EN 15302 conicity, also computed "
+                    "when missing); --figures redraws the study figures from the CSVs. A thin command "
                     f"over the checkout's tool {VALIDATION_TOOL}: it needs a source checkout (that file, "
                     "docs/validation/ with the study CSVs, and tests/ for --checks), found beside an editable "
                     "install or in the working directory; run it from the repository root.",
@@ -140,7 +141,7 @@ def _add_study_parsers(sub) -> None:
     p.add_argument("--out", type=Path, default=Path("docs"), metavar="DIR", help="folder of VALIDATION.md (default docs)")
     p.add_argument("--results", type=Path, default=None, metavar="DIR",
                    help="study CSVs and checks.json (default <out>/validation)")
-    p.add_argument("--checks", action="store_true", help="rerun the reference checks (pytest) first")
+    p.add_argument("--checks", action="store_true", help="rerun the reference checks (pytest) and the conicity table first")
     p.add_argument("--figures", action="store_true", help="redraw the study figures from the CSVs")
 
 
