@@ -84,9 +84,29 @@ def _waits(item) -> bool:
     return not (item.get_closest_marker("own_kernels") or item.get_closest_marker("no_kernels"))
 
 
+def _module_seconds() -> dict[str, float]:
+    """Seconds per test file in the last recorded run of the suite (docs/validation/checks.json,
+    ``crash-env validate --checks``); empty without that record."""
+    import json
+
+    try:
+        tests = json.loads((ROOT / "docs" / "validation" / "checks.json").read_text(encoding="utf-8"))["tests"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+    out: dict[str, float] = {}
+    for nodeid, t in tests.items():
+        path = nodeid.split("::")[0]
+        out[path] = out.get(path, 0.0) + float(t.get("duration_s", 0.0) or 0.0)
+    return out
+
+
 def pytest_collection_modifyitems(items):
-    # stable: within each group the tests keep their order
-    items.sort(key=lambda item: 0 if item.get_closest_marker("own_kernels") else 2 if _waits(item) else 1)
+    # in each group the costliest files first (longest processing time first: the workers finish
+    # together instead of one running a long file while the other idles); stable, so a file's
+    # tests stay together and in their order, and its module fixtures are built once per worker
+    seconds = _module_seconds()
+    group = lambda item: 0 if item.get_closest_marker("own_kernels") else 2 if _waits(item) else 1  # noqa: E731
+    items.sort(key=lambda item: (group(item), -seconds.get(item.nodeid.split("::")[0], 0.0)))
 
 
 _ready = False
