@@ -24,6 +24,15 @@ def _path(points, step=1e-5):
     return np.concatenate([legs[0]] + [leg[1:] for leg in legs[1:]])
 
 
+def _climb(rng, n, up, down, floor):
+    """Turning points of a path from 0 that climbs by up to ``up`` and falls back by up to ``down``
+    (not below ``floor``), ``n`` times [m]."""
+    pts = [0.0]
+    for _ in range(n):
+        pts += [pts[-1] + rng.uniform(0.0, up), max(pts[-1] - rng.uniform(0.0, down), floor)]
+    return pts
+
+
 def _work(x, f):
     return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x)))
 
@@ -48,12 +57,9 @@ def test_linear_buffer_written_as_a_table_gives_the_builtin_coupler(paper_config
     p1 = md.coupler_params(ct)
     buf, nb = md.buffer_table(ct)
     assert nb == 2
-    rng = np.random.default_rng(7)
     xov = p0[cd.CP_XOV]
-    pts = [0.0]
-    for _ in range(10):  # climbs with reversals (some into draft), then past the overload
-        pts += [pts[-1] + rng.uniform(0.0, 0.18) * xov, max(pts[-1] - rng.uniform(0.0, 0.2), -0.03)]
-    pts += [1.05 * xov, 0.9 * xov, 1.3 * xov]
+    pts = _climb(np.random.default_rng(7), 10, 0.18 * xov, 0.2, -0.03)  # reversals, some into draft
+    pts += [1.05 * xov, 0.9 * xov, 1.3 * xov]  # then past the overload
     x = _path(pts, step=2e-4)
     s0, s1 = md.new_coupler_state(), md.new_coupler_state()
     f0 = np.array([cd.coupler_force(p0, T0, 0, T0, 0, s0, xi) for xi in x])
@@ -153,11 +159,8 @@ def test_buffer_table_energy_identity_on_a_random_path(paper_config, which):
     p = md.coupler_params(c)
     buf, nb = md.buffer_table(c)
     assert nb == 4
-    rng = np.random.default_rng(11)
     xov = p[cd.CP_XOV]
-    pts = [0.0]
-    for _ in range(8):
-        pts += [pts[-1] + rng.uniform(0.0, 0.25) * xov, max(pts[-1] - rng.uniform(0.0, 0.3), -0.04)]
+    pts = _climb(np.random.default_rng(11), 8, 0.25 * xov, 0.3, -0.04)
     pts += [1.1 * xov, 1.1 * xov - 0.35, 1.2 * xov, -0.05]
     x = _path(pts, step=2e-5)
     s = md.new_coupler_state()
