@@ -10,7 +10,8 @@ Figures (median and spread over repetitions; ratios where they compare):
 - batched evaluation (simulate_batch) on 1 and 2 threads, per fidelity: collisions per second,
   parallel efficiency; and for the env as a user runs it, designs per second of crash_env.evaluate_batch
   (random table4 designs) on 1 and 2 threads for each fidelity;
-- scaling with cars per trainset (2, 4, 8, 16): time per car per step;
+- scaling with cars per trainset (2, 4, 8, 16): time per car per step over the impact (0.2 s) and
+  over the paper scenario's whole collision (1.0 s);
 - tabulated force-crush laws against the built-in ones (benchmarks/tables.py), per fidelity: time
   per step of the same laws as tables and of multi-point tables over the built-in laws';
 - start-up: import plus first collision with an empty Numba cache and with a warm one
@@ -243,17 +244,25 @@ def bench_rail_modes(reps: int) -> dict:
     return out
 
 
-def bench_scaling(cars_list, reps: int, fidelity: str = "paper") -> dict:
-    """Time per car and step for ``cars_list`` cars per trainset (benchmarks/cars.py: 0.2 s
+#: simulated time of the scaling runs [s]: the impact (the heading couplers crushing: the heading
+#: pair's series solve, a cost per train, weighs most) and the paper scenario's whole collision
+#: (configs/paper.yaml's end time)
+SCALING_WINDOWS = {"impact": 0.2, "collision": 1.0}
+
+
+def bench_scaling(cars_list, reps: int, fidelity: str = "paper", end_time: float = SCALING_WINDOWS["impact"]) -> dict:
+    """Time per car and step for ``cars_list`` cars per trainset (benchmarks/cars.py: ``end_time``
     simulated, early stop off, rounds alternating over the sizes), and the largest over the
-    smallest median."""
+    smallest median. A run that fails (the longer trains derail before 1 s) ends there: its
+    figure is over its own steps (``steps``)."""
     from benchmarks import cars
 
-    out = {str(n): v for n, v in cars.measure(cars.configs(0.2, fidelity, tuple(cars_list)), reps).items()}
+    out = {str(n): v for n, v in cars.measure(cars.configs(end_time, fidelity, tuple(cars_list)), reps).items()}
     vals = [v["us_per_car_step"] for v in out.values()]
     out["max_over_min"] = max(vals) / min(vals)
     best = [v["best_us"] for v in out.values() if isinstance(v, dict)]
     out["best_max_over_min"] = max(best) / min(best)
+    out["end_time_s"] = end_time
     return out
 
 
@@ -477,12 +486,16 @@ def report(r: dict) -> str:
                  f"   ({b['designs']} designs, early stop off)")
         L.append(f"{'  parallel efficiency on 2 cores, best / median':<52}{_fmt(b['parallel_efficiency_2']):>14}"
                  f"{'>= 0.9':>12}   median {_fmt(b['parallel_efficiency_2_median'])} ({b['alternations']} alternations)")
-    for key, fid in (("scaling", "paper"), ("scaling_fast", "fast")):
+    for key, fid in (("scaling", "paper"), ("scaling_fast", "fast"), ("scaling_collision", "paper"),
+                     ("scaling_fast_collision", "fast")):
         s = r.get(key)
         if not s:
             continue
-        per = ", ".join(f"{k}: {v['us_per_car_step']:.2f}" for k, v in s.items() if isinstance(v, dict))
-        L.append(f"{'scaling (' + fid + '): us per car per step (cars per trainset)':<52}{per}")
+        per = ", ".join(f"{k}: {v['us_per_car_step']:.2f}" + ("" if v["steps"] == max(
+            w["steps"] for w in s.values() if isinstance(w, dict)) else f" ({v['steps']} steps)")
+            for k, v in s.items() if isinstance(v, dict))
+        label = f"scaling ({fid}, {s.get('end_time_s', SCALING_WINDOWS['impact'])} s): us per car-step"
+        L.append(f"{label:<52}{per}")
         L.append(f"{'  max / min of medians (of best runs)':<52}{_fmt(s['max_over_min']):>14}{'<= 1.2':>12}"
                  f"   ({_fmt(s.get('best_max_over_min'))})")
     for fid, t in (r.get("tables") or {}).items():
@@ -559,6 +572,37 @@ def report(r: dict) -> str:
     return "\n".join(L)
 
 
+#: the figures --only re-takes alone: key of the JSON -> (reps, quick) -> its value
+ONLY = {
+    "scaling": lambda reps, quick: bench_scaling((2, 4, 8) if quick else (2, 4, 8, 16), reps),
+    "scaling_fast": lambda reps, quick: bench_scaling((2, 4, 8) if quick else (2, 4, 8, 16), reps, "fast"),
+    "scaling_collision": lambda reps, quick: bench_scaling((2, 4, 8) if quick else (2, 4, 8, 16), reps, "paper",
+                                                           SCALING_WINDOWS["collision"]),
+    "scaling_fast_collision": lambda reps, quick: bench_scaling((2, 4, 8) if quick else (2, 4, 8, 16), reps,
+                                                                "fast", SCALING_WINDOWS["collision"]),
+    "tables": lambda reps, quick: bench_tables_cost(reps),
+}
+
+
+def _only(args, keys) -> int:
+    """--only: the named figures measured again and written into the existing JSON, the rest kept."""
+    path = Path(args.json)
+    if not path.is_file():
+        raise SystemExit(f"--only: {path} does not exist; run benchmarks/run.py without --only first")
+    r = json.loads(path.read_text())
+    stamp = {"command": f"python benchmarks/run.py --only {','.join(keys)} --reps {args.reps}" + (" --quick" if args.quick else ""),
+             "when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "dgemm_gflops_1_thread": _peak()["measured_dgemm_gflops_1_thread"]}
+    for k in keys:
+        r[k] = ONLY[k](args.reps, args.quick)
+        r.setdefault("retaken", {})[k] = stamp
+    print(report(r))
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(r, indent=2, default=float))
+    os.replace(tmp, path)
+    print(f"\nwrote {path} ({', '.join(keys)} re-taken)")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--reps", type=int, default=3, help="repetitions per timing (median and spread)")
@@ -567,9 +611,18 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results.json"), help="where to write the JSON")
     ap.add_argument("--skip-baselines", action="store_true",
                     help="do not time the baseline commands (benchmarks/baselines.py, ~4 min on 2 cores)")
+    ap.add_argument("--only", metavar="KEY[,KEY]", default=None,
+                    help="run only these figures (keys of the JSON: " + ", ".join(ONLY) + ") and replace them "
+                         "in the existing --json file, which records when and how each was re-taken ('retaken')")
     args = ap.parse_args(argv)
     if args.reps < 1:
         ap.error(f"--reps {args.reps}: must be >= 1")
+    if args.only is not None:
+        keys = [k.strip() for k in args.only.split(",") if k.strip()]
+        bad = [k for k in keys if k not in ONLY]
+        if bad or not keys:
+            ap.error(f"--only {args.only!r}: each key must be one of {', '.join(ONLY)}")
+        return _only(args, keys)
     import platform
 
     import numba
@@ -582,6 +635,10 @@ def main(argv=None) -> int:
     r["batch"] = bench_batch(args.reps)
     r["scaling"] = bench_scaling((2, 4, 8) if args.quick else (2, 4, 8, 16), args.reps)
     r["scaling_fast"] = bench_scaling((2, 4, 8) if args.quick else (2, 4, 8, 16), args.reps, "fast")
+    r["scaling_collision"] = bench_scaling((2, 4, 8) if args.quick else (2, 4, 8, 16), args.reps, "paper",
+                                           SCALING_WINDOWS["collision"])
+    r["scaling_fast_collision"] = bench_scaling((2, 4, 8) if args.quick else (2, 4, 8, 16), args.reps, "fast",
+                                                SCALING_WINDOWS["collision"])
     r["tables"] = bench_tables_cost(args.reps)
     r["designs"] = bench_designs(args.reps)
     r["fidelity"] = bench_fidelity(4 if args.quick else 22)
