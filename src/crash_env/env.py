@@ -42,6 +42,11 @@ def _clean(x: Any) -> Any:
     return x
 
 
+def _finite_number(x: Any) -> bool:
+    """A finite real number given as an int or a float (not a bool)."""
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
 def outcome(result, design: Mapping[str, Any], scenario: Mapping[str, float], *,
             failure_tcss: float = FAILURE_TCSS, clipped: bool = False) -> tuple[float, dict]:
     """Reward and info of one simulated collision (shared by the single and the vector env).
@@ -111,8 +116,7 @@ class EnvSetup:
                             f"worst: -1.5 x the worst TCSS scored so far)")
         if scenario not in _SCENARIO_MODES:
             problems.append(f"scenario = {scenario!r}: must be one of {list(_SCENARIO_MODES)}")
-        if not (isinstance(failure_tcss, (int, float)) and not isinstance(failure_tcss, bool)
-                and math.isfinite(failure_tcss)):
+        if not _finite_number(failure_tcss):
             problems.append(f"failure_tcss = {failure_tcss!r}: must be a finite number (reward = -failure_tcss)")
         if problems:
             raise ConfigError(problems, "TrainCrash-v0 arguments")
@@ -183,7 +187,7 @@ class EnvSetup:
             if isinstance(r, (int, float)) and not isinstance(r, bool):
                 r = (r, r)
             if not (isinstance(r, (list, tuple)) and len(r) == 2
-                    and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in r)
+                    and all(_finite_number(x) for x in r)
                     and r[0] <= r[1]):
                 problems.append(f"scenario_ranges.{name} = {r!r}: must be [low, high] with finite low <= high, or a number")
                 continue
@@ -235,8 +239,7 @@ class EnvSetup:
             if inp is None:
                 problems.append(f"options['uncertain'].{name}: not an entry this env draws" + did_you_mean(name, known))
                 continue
-            if not (isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-                    and inp.low <= x <= inp.high):
+            if not (_finite_number(x) and inp.low <= x <= inp.high):
                 problems.append(f"options['uncertain'].{name} = {x!r}: must be a finite number in "
                                 f"[{inp.low:g}, {inp.high:g}] (uncertainty.{name})")
                 continue
@@ -262,7 +265,7 @@ class EnvSetup:
                                 + did_you_mean(name, CONTEXT))
                 continue
             lo, hi = CONTEXT[name][2]
-            if not (isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and lo <= x <= hi):
+            if not (_finite_number(x) and lo <= x <= hi):
                 problems.append(f"options['scenario'].{name} = {x!r}: must be a finite number in [{lo}, {hi}] "
                                 f"{CONTEXT[name][1]}")
                 continue
