@@ -572,14 +572,19 @@ def report(r: dict) -> str:
     return "\n".join(L)
 
 
-#: the figures --only re-takes alone: key of the JSON -> (reps, quick) -> its value
+def _scaling(fidelity: str, window: str):
+    """The scaling figure of one fidelity and window (SCALING_WINDOWS) as ONLY takes it."""
+    return lambda reps, quick: bench_scaling((2, 4, 8) if quick else (2, 4, 8, 16), reps, fidelity,
+                                             SCALING_WINDOWS[window])
+
+
+#: the figures --only re-takes alone (a full run takes them in this order too): key of the JSON
+#: -> (reps, quick) -> its value
 ONLY = {
-    "scaling": lambda reps, quick: bench_scaling((2, 4, 8) if quick else (2, 4, 8, 16), reps),
-    "scaling_fast": lambda reps, quick: bench_scaling((2, 4, 8) if quick else (2, 4, 8, 16), reps, "fast"),
-    "scaling_collision": lambda reps, quick: bench_scaling((2, 4, 8) if quick else (2, 4, 8, 16), reps, "paper",
-                                                           SCALING_WINDOWS["collision"]),
-    "scaling_fast_collision": lambda reps, quick: bench_scaling((2, 4, 8) if quick else (2, 4, 8, 16), reps,
-                                                                "fast", SCALING_WINDOWS["collision"]),
+    "scaling": _scaling("paper", "impact"),
+    "scaling_fast": _scaling("fast", "impact"),
+    "scaling_collision": _scaling("paper", "collision"),
+    "scaling_fast_collision": _scaling("fast", "collision"),
     "tables": lambda reps, quick: bench_tables_cost(reps),
 }
 
@@ -633,13 +638,8 @@ def main(argv=None) -> int:
     r["paper"] = bench_paper(args.reps)
     r["numpy"] = bench_numpy(20 if args.quick else 50)
     r["batch"] = bench_batch(args.reps)
-    r["scaling"] = bench_scaling((2, 4, 8) if args.quick else (2, 4, 8, 16), args.reps)
-    r["scaling_fast"] = bench_scaling((2, 4, 8) if args.quick else (2, 4, 8, 16), args.reps, "fast")
-    r["scaling_collision"] = bench_scaling((2, 4, 8) if args.quick else (2, 4, 8, 16), args.reps, "paper",
-                                           SCALING_WINDOWS["collision"])
-    r["scaling_fast_collision"] = bench_scaling((2, 4, 8) if args.quick else (2, 4, 8, 16), args.reps, "fast",
-                                                SCALING_WINDOWS["collision"])
-    r["tables"] = bench_tables_cost(args.reps)
+    for key, measure in ONLY.items():  # the scaling figures and the tables' cost
+        r[key] = measure(args.reps, args.quick)
     r["designs"] = bench_designs(args.reps)
     r["fidelity"] = bench_fidelity(4 if args.quick else 22)
     r["rail_modes"] = bench_rail_modes(args.reps)
